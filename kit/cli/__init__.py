@@ -1,0 +1,52 @@
+"""The ``kit`` command.
+
+Each sub-command lives in a module of this package that defines
+``register(subparsers)``; it adds its parser and sets ``func`` to a function
+taking the parsed arguments and returning an exit status.  Errors users can
+cause are raised as :class:`kit.errors.KitError` and end here in one message
+and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from kit import __version__
+from kit.errors import KitError
+
+#: Modules of ``kit.cli`` that define sub-commands, in the order ``--help`` lists them.
+COMMANDS: list[str] = []
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="kit",
+        description=(
+            "A teaching kit and simulator for sonar mapping robots, after Achour, "
+            "Toumi and M'sirdi, 'Building environment maps using neural networks'."
+        ),
+        epilog="Run 'kit COMMAND --help' for the options of a command.",
+    )
+    parser.add_argument("--version", action="version", version=f"kit {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"kit.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except KitError as err:
+        print(f"kit {args.command}: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"kit {args.command}: interrupted", file=sys.stderr)
+        return 130

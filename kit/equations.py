@@ -1,0 +1,719 @@
+"""The paper's equations, one plain-NumPy function each.
+
+Achour, Toumi and M'sirdi, "Building environment maps using neural networks".
+Every function takes scalars or arrays and broadcasts; units are SI (m, s, rad).
+These names are the kit's public API: the grid, the nets, the lessons and the
+graders all call them.  Where the paper is silent, the kit's reading is the one
+of ``DESIGN.md`` and is marked "the kit's reading".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "counter_period",
+    "time_of_flight",
+    "range_from_tof",
+    "counter_counts",
+    "speed_of_sound",
+    "pe_delta",
+    "pe_theta",
+    "p_empty",
+    "po_delta",
+    "po_theta",
+    "p_occupied",
+    "measurement_likelihood",
+    "bayes_update",
+    "certainty",
+    "classify",
+    "hysteresis",
+    "EMPTY",
+    "UNKNOWN",
+    "OCCUPIED",
+    "learning_rate",
+    "error_energy",
+    "global_error",
+    "momentum_step",
+    "apply_step",
+]
+
+#: Hysteresis states of a cell (Fig 12).
+EMPTY, UNKNOWN, OCCUPIED = -1, 0, 1
+
+
+def _positive(name, value):
+    value = np.asarray(value, dtype=float)
+    if np.any(~(value > 0)):
+        raise ValueError(f"{name} must be > 0, got {value}")
+    return value
+
+
+def _non_negative(name, value):
+    value = np.asarray(value, dtype=float)
+    if np.any(~(value >= 0)):
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return value
+
+
+def _omega(omega):
+    omega = np.asarray(omega, dtype=float)
+    if np.any(~((omega > 0) & (omega < np.pi))):
+        raise ValueError(f"omega must be in (0, pi) rad, got {omega}")
+    return omega
+
+
+def _result(x):
+    """Return a Python float for 0-d results, the array otherwise."""
+    x = np.asarray(x)
+    return float(x) if x.ndim == 0 and x.dtype.kind == "f" else x
+
+
+# --- Sec. 3-2: time of flight -------------------------------------------------
+
+
+def counter_period(x=0.01, c=343.0):
+    """Clock period T that makes the counter tick once per ``x`` of range.
+
+    .. math:: T = \\frac{2x}{c}
+
+    Achour et al., eq. (1).
+
+    Parameters
+    ----------
+    x : float or array, m
+        Range resolution of one count (the paper: 1 cm).
+    c : float or array, m/s
+        Speed of sound (the paper: 343 m/s at 20 degC).
+
+    Returns
+    -------
+    T : float or array, s
+
+    Examples
+    --------
+    >>> round(counter_period() * 1e6, 2)  # microseconds
+    58.31
+    """
+    return _result(2.0 * _positive("x", x) / _positive("c", c))
+
+
+def time_of_flight(n, period):
+    """Time of flight from the counter's ``n`` pulses.
+
+    .. math:: TOF = T \\cdot N
+
+    Achour et al., eq. (2).
+
+    Parameters
+    ----------
+    n : int or array
+        Counter value, pulses from the emission start to the first echo.
+    period : float or array, s
+        Counter clock period T, eq. (1).
+
+    Returns
+    -------
+    TOF : float or array, s
+
+    Examples
+    --------
+    >>> round(time_of_flight(800, counter_period()) * 1e3, 1)  # 8 m, in ms
+    46.6
+    """
+    return _result(_non_negative("n", n) * _positive("period", period))
+
+
+def range_from_tof(tof, c=343.0):
+    """Range from the time of flight (there and back).
+
+    .. math:: d = \\frac{c \\cdot TOF}{2}
+
+    Achour et al., eq. (3).
+
+    Parameters
+    ----------
+    tof : float or array, s
+    c : float or array, m/s
+
+    Returns
+    -------
+    d : float or array, m
+
+    Examples
+    --------
+    >>> round(range_from_tof(time_of_flight(250, counter_period())), 6)
+    2.5
+    """
+    return _result(_positive("c", c) * _non_negative("tof", tof) / 2.0)
+
+
+def counter_counts(tof, period):
+    """Pulses the counter has counted after ``tof`` seconds (eq. (2) inverted).
+
+    .. math:: N = \\lfloor TOF / T \\rfloor
+
+    The counter only counts whole periods, so the range it reports is
+    quantised to the resolution ``x`` of eq. (1).  Achour et al., eq. (2).
+
+    Parameters
+    ----------
+    tof : float or array, s
+    period : float or array, s
+
+    Returns
+    -------
+    N : int or array of int
+
+    Examples
+    --------
+    >>> T = counter_period()
+    >>> int(counter_counts(time_of_flight(123, T) + 0.5 * T, T))
+    123
+    """
+    ratio = _non_negative("tof", tof) / _positive("period", period)
+    # A tiny allowance so that an exact multiple is not lost to rounding.
+    n = np.floor(ratio * (1 + 1e-12)).astype(np.int64)
+    return int(n) if n.ndim == 0 else n
+
+
+def speed_of_sound(temperature_c):
+    """Speed of sound in dry air at ``temperature_c`` degrees Celsius.
+
+    .. math:: c = 331.3 \\sqrt{1 + T / 273.15}
+
+    The kit's extension: the paper fixes c = 343 m/s at 20 degC (sec. 3-2).
+
+    Parameters
+    ----------
+    temperature_c : float or array, degC
+
+    Returns
+    -------
+    c : float or array, m/s
+
+    Examples
+    --------
+    >>> round(speed_of_sound(20.0), 1)
+    343.2
+    """
+    t = np.asarray(temperature_c, dtype=float)
+    if np.any(~(t > -273.15)):
+        raise ValueError(f"temperature_c must be above -273.15 degC, got {t}")
+    return _result(331.3 * np.sqrt(1.0 + t / 273.15))
+
+
+# --- Sec. 4: the sonar pattern --------------------------------------------------
+
+
+def pe_delta(delta, r, eps, rmin):
+    """Radial profile of the probably-empty region.
+
+    .. math:: P_E(\\delta) = 1 - \\left(\\frac{\\delta - R_{min}}{R - \\varepsilon
+              - R_{min}}\\right)^2 \\quad \\delta \\in [R_{min}, R - \\varepsilon]
+
+    and 0 elsewhere.  Achour et al., eq. (5).
+
+    Parameters
+    ----------
+    delta : float or array, m
+        Distance from the sensor to the point.
+    r : float or array, m
+        Range measured, R.
+    eps : float or array, m
+        Mean sonar deviation error, epsilon (> 0).
+    rmin : float or array, m
+        Shortest range the sensor reads, R_min (>= 0, < R).
+
+    Returns
+    -------
+    PE : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> pe_delta(0.5, r=2.0, eps=0.5, rmin=0.5)    # at R_min: surely empty
+    1.0
+    >>> pe_delta(1.0, r=2.0, eps=0.5, rmin=0.5)    # midway: 1 - (1/2)**2
+    0.75
+    >>> pe_delta(1.5, r=2.0, eps=0.5, rmin=0.5)    # at R - eps
+    0.0
+    """
+    delta = np.asarray(delta, dtype=float)
+    r = _positive("r", r)
+    eps = _positive("eps", eps)
+    rmin = _non_negative("rmin", rmin)
+    if np.any(rmin >= r):
+        raise ValueError(f"rmin must be < r, got rmin={rmin}, r={r}")
+    span = r - eps - rmin
+    inside = (delta >= rmin) & (delta <= r - eps) & (span > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = 1.0 - ((delta - rmin) / span) ** 2
+    return _result(np.where(inside, value, 0.0))
+
+
+def pe_theta(theta, omega):
+    """Angular profile of the probably-empty region.
+
+    .. math:: P_E(\\theta) = 1 - \\left(\\frac{2\\theta}{\\omega}\\right)^2
+              \\quad \\theta \\in [-\\omega/2, \\omega/2]
+
+    and 0 elsewhere.  Achour et al., eq. (6).
+
+    Parameters
+    ----------
+    theta : float or array, rad
+        Angle between the beam's axis and the point, seen from the sensor.
+    omega : float or array, rad
+        Beam width in the plane, in (0, pi) (the paper: 30 deg).
+
+    Returns
+    -------
+    PE : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pe_theta(0.0, np.radians(30))
+    1.0
+    >>> round(pe_theta(np.radians(7.5), np.radians(30)), 6)
+    0.75
+    >>> pe_theta(np.radians(20), np.radians(30))
+    0.0
+    """
+    theta = np.asarray(theta, dtype=float)
+    omega = _omega(omega)
+    value = 1.0 - (2.0 * theta / omega) ** 2
+    return _result(np.where(np.abs(theta) <= omega / 2, value, 0.0))
+
+
+def p_empty(delta, theta, r, eps, rmin, omega):
+    """Probability that the point (delta, theta) of the cone is empty.
+
+    .. math:: P_E(x, y) = P_E(\\delta) \\cdot P_E(\\theta)
+
+    Achour et al., eq. (4), from eqs. (5) and (6).
+
+    Parameters
+    ----------
+    delta, r, eps, rmin : float or array, m
+        As in :func:`pe_delta`.
+    theta, omega : float or array, rad
+        As in :func:`pe_theta`.
+
+    Returns
+    -------
+    PE : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p_empty(1.0, np.radians(7.5), r=2.0, eps=0.5, rmin=0.5, omega=np.radians(30))
+    0.5625
+    """
+    return _result(
+        np.asarray(pe_delta(delta, r, eps, rmin)) * np.asarray(pe_theta(theta, omega))
+    )
+
+
+def po_delta(delta, r, eps):
+    """Radial profile of the probably-occupied band on the beam front.
+
+    .. math:: P_O(\\delta) = 1 - \\left(\\frac{\\delta - R}{\\varepsilon}\\right)^2
+              \\quad \\delta \\in [R - \\varepsilon, R + \\varepsilon]
+
+    and 0 elsewhere.  Achour et al., eq. (8).
+
+    Parameters
+    ----------
+    delta : float or array, m
+    r : float or array, m
+        Range measured, R (> 0).
+    eps : float or array, m
+        Mean sonar deviation error, epsilon (> 0).
+
+    Returns
+    -------
+    PO : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> po_delta(2.0, r=2.0, eps=0.2)   # on the arc: surely occupied
+    1.0
+    >>> round(po_delta(2.1, r=2.0, eps=0.2), 6)
+    0.75
+    >>> po_delta(2.3, r=2.0, eps=0.2)
+    0.0
+    """
+    delta = np.asarray(delta, dtype=float)
+    r = _positive("r", r)
+    eps = _positive("eps", eps)
+    value = 1.0 - ((delta - r) / eps) ** 2
+    return _result(np.where(np.abs(delta - r) <= eps, value, 0.0))
+
+
+def po_theta(theta, omega):
+    """Angular profile of the probably-occupied band.
+
+    .. math:: P_O(\\theta) = 1 - \\left(\\frac{2\\theta}{\\omega}\\right)^2
+              \\quad \\theta \\in [-\\omega/2, \\omega/2]
+
+    and 0 elsewhere.  Achour et al., eq. (9) (the same shape as eq. (6)).
+
+    Parameters
+    ----------
+    theta, omega : float or array, rad
+
+    Returns
+    -------
+    PO : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(po_theta(np.radians(-7.5), np.radians(30)), 6)
+    0.75
+    """
+    return pe_theta(theta, omega)
+
+
+def p_occupied(delta, theta, r, eps, omega):
+    """Probability that the point (delta, theta) of the cone is occupied.
+
+    .. math:: P_O(x, y) = P_O(\\delta) \\cdot P_O(\\theta)
+
+    Achour et al., eq. (7), from eqs. (8) and (9).
+
+    Parameters
+    ----------
+    delta, r, eps : float or array, m
+    theta, omega : float or array, rad
+
+    Returns
+    -------
+    PO : float or array, in [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(p_occupied(2.1, np.radians(7.5), r=2.0, eps=0.2, omega=np.radians(30)), 6)
+    0.5625
+    """
+    return _result(
+        np.asarray(po_delta(delta, r, eps)) * np.asarray(po_theta(theta, omega))
+    )
+
+
+# --- Sec. 6: the grid update ------------------------------------------------------
+
+
+def measurement_likelihood(pe, po, k=0.9):
+    """p(M|o), the probability of the measurement given the cell is occupied.
+
+    .. math:: p(M|o) = \\frac{1}{2} + \\frac{k}{2} (P_O - P_E)
+
+    The kit's reading: the paper says p(M|o) "is obtained using the sensor
+    model" (sec. 6) without a formula.  With 0 < k < 1 no cell ever locks at
+    0 or 1.  Feeds Achour et al., eq. (13).
+
+    Parameters
+    ----------
+    pe, po : float or array, in [0, 1]
+        Eqs. (4) and (7) at the cell.
+    k : float, in (0, 1)
+        Confidence in the sensor model.
+
+    Returns
+    -------
+    p(M|o) : float or array, in (0, 1)
+
+    Examples
+    --------
+    >>> measurement_likelihood(0.0, 1.0)      # on the arc
+    0.95
+    >>> round(measurement_likelihood(1.0, 0.0), 6)   # on the axis, short of R
+    0.05
+    >>> measurement_likelihood(0.0, 0.0)      # no information
+    0.5
+    """
+    k = np.asarray(k, dtype=float)
+    if np.any(~((k > 0) & (k < 1))):
+        raise ValueError(f"k must be in (0, 1), got {k}")
+    pe = np.asarray(pe, dtype=float)
+    po = np.asarray(po, dtype=float)
+    return _result(0.5 + 0.5 * k * (po - pe))
+
+
+def bayes_update(p, p_m_o):
+    """Bayes update of a cell's occupancy probability by one measurement.
+
+    .. math:: p(o|M) = \\frac{p(M|o)\\, p_o}{p(M|o)\\, p_o + p(M|E)\\, p_E},
+              \\qquad p(M|E) = 1 - p(M|o), \\; p_E = 1 - p_o
+
+    Achour et al., eq. (13).
+
+    Parameters
+    ----------
+    p : float or array, in (0, 1)
+        p_o, the cell's occupancy probability before the update.
+    p_m_o : float or array, in (0, 1)
+        p(M|o), from :func:`measurement_likelihood`.
+
+    Returns
+    -------
+    p(o|M) : float or array, in (0, 1)
+
+    Examples
+    --------
+    >>> round(bayes_update(0.5, 0.95), 6)   # the prior 0.5 takes the evidence
+    0.95
+    >>> round(bayes_update(0.95, 0.95), 6)  # the same evidence again
+    0.997238
+    >>> bayes_update(0.3, 0.5)              # no information: no change
+    0.3
+    """
+    p = np.asarray(p, dtype=float)
+    p_m_o = np.asarray(p_m_o, dtype=float)
+    num = p_m_o * p
+    return _result(num / (num + (1.0 - p_m_o) * (1.0 - p)))
+
+
+def certainty(p):
+    """Certainty value shown for a cell, from its occupancy probability.
+
+    .. math:: v = 2p - 1
+
+    v in [-1, 0[ is empty, ]0, 1] occupied, 0 unknown (sec. 5-2 and sec. 7:
+    the kit's reading of the paper's two scales).
+
+    Parameters
+    ----------
+    p : float or array, in [0, 1]
+
+    Returns
+    -------
+    v : float or array, in [-1, 1]
+
+    Examples
+    --------
+    >>> certainty(0.5), certainty(0.95), certainty(0.0)
+    (0.0, 0.8999999999999999, -1.0)
+    """
+    return _result(2.0 * np.asarray(p, dtype=float) - 1.0)
+
+
+_CLASS_BOUNDS = (-0.6, -0.3, 0.0, 0.3, 0.6)
+
+
+def classify(v):
+    """The six map classes of sec. 5-2 (Table 3), as integers.
+
+    =====  ====================  ==================
+    class  meaning               certainty v
+    =====  ====================  ==================
+    -3     highly empty          [-1.0, -0.6[
+    -2     fairly empty          [-0.6, -0.3[
+    -1     weakly empty          [-0.3, 0.0[
+     0     unknown               v == 0
+    +1     weakly occupied       ]0.0, 0.3]
+    +2     fairly occupied       ]0.3, 0.6]
+    +3     highly occupied       ]0.6, 1.0]
+    =====  ====================  ==================
+
+    Achour et al., sec. 5-2, Table 3.
+
+    Parameters
+    ----------
+    v : float or array, in [-1, 1]
+
+    Returns
+    -------
+    class : int or array of int
+
+    Examples
+    --------
+    >>> classify([-1.0, -0.6, -0.3, -0.01, 0.0, 0.3, 0.31, 1.0]).tolist()
+    [-3, -2, -1, -1, 0, 1, 2, 3]
+    """
+    v = np.asarray(v, dtype=float)
+    if np.any(~((v >= -1.0) & (v <= 1.0))):
+        raise ValueError("v must lie in [-1, 1] (and not be NaN)")
+    lo = np.array(_CLASS_BOUNDS)
+    # Empty side: [a, b[ intervals -> count bounds <= v; occupied: ]a, b].
+    neg = np.searchsorted(lo[:3], v, side="right") - 3  # -3..0 for v < 0
+    pos = np.searchsorted(lo[2:], v, side="left")  # 1..3 for v > 0
+    out = np.where(v < 0, neg, np.where(v > 0, pos, 0)).astype(np.int64)
+    return int(out) if out.ndim == 0 else out
+
+
+def hysteresis(state, v, t_o=0.25, t_e=0.1):
+    """The hysteresis comparator of Fig 12 on a cell's certainty value.
+
+    From unknown or empty, a cell becomes occupied when v > T_O and is empty
+    otherwise; once occupied it stays occupied until v < T_E.  States are
+    ``EMPTY`` (-1), ``UNKNOWN`` (0) and ``OCCUPIED`` (+1).  Achour et al.,
+    sec. 6 and Fig 12 (the kit's reading: the thresholds act on v).
+
+    Parameters
+    ----------
+    state : int or array of int
+        States before this measurement.
+    v : float or array, in [-1, 1]
+        Certainty values after the Bayes update.
+    t_o, t_e : float
+        Occupancy and emptiness thresholds, t_e <= t_o (the paper: 0.25, 0.1).
+
+    Returns
+    -------
+    state : int or array of int
+        -1 or +1 (a comparator never returns unknown).
+
+    Examples
+    --------
+    >>> hysteresis([0, -1, 1, 1], [0.2, 0.3, 0.2, 0.05]).tolist()
+    [-1, 1, 1, -1]
+    """
+    if t_e > t_o:
+        raise ValueError(f"t_e must be <= t_o, got t_e={t_e}, t_o={t_o}")
+    state = np.asarray(state)
+    v = np.asarray(v, dtype=float)
+    occupied = np.where(state == OCCUPIED, v >= t_e, v > t_o)
+    out = np.where(occupied, OCCUPIED, EMPTY).astype(np.int8)
+    return int(out) if out.ndim == 0 else out
+
+
+# --- Sec. 5-1: back-propagation ---------------------------------------------------
+
+
+def learning_rate(n_inputs, k=2.0):
+    """Learning rate of a neurone with ``n_inputs`` inputs.
+
+    .. math:: \\eta = \\frac{K}{I}
+
+    Achour et al., sec. 5-1 (after their ref. [21]).
+
+    Parameters
+    ----------
+    n_inputs : int or array
+        I, the number of inputs of the neurone (> 0).
+    k : float
+        K (the paper: 2).
+
+    Returns
+    -------
+    eta : float or array
+
+    Examples
+    --------
+    >>> round(learning_rate(12), 3), learning_rate(4)   # NN1's hidden, output
+    (0.167, 0.5)
+    """
+    return _result(np.asarray(k, dtype=float) / _positive("n_inputs", n_inputs))
+
+
+def error_energy(y, d):
+    """Instantaneous error energy of the output layer for one pattern.
+
+    .. math:: E(n) = \\frac{1}{2} \\sum_j (y_j - d_j)^2
+
+    Achour et al., eq. (12); summed over the last axis.
+
+    Parameters
+    ----------
+    y, d : array
+        Outputs and desired outputs, shape (..., n_outputs).
+
+    Returns
+    -------
+    E : float or array
+
+    Examples
+    --------
+    >>> round(error_energy([0.9, 0.1, 0.2], [1, 0, 0]), 6)
+    0.03
+    """
+    e = np.asarray(y, dtype=float) - np.asarray(d, dtype=float)
+    return _result(0.5 * np.sum(e * e, axis=-1))
+
+
+def global_error(energies):
+    """Global error of an epoch: the mean of the patterns' error energies.
+
+    .. math:: E_G = \\frac{1}{N} \\sum_{n=1}^{N} E(n)
+
+    Achour et al., sec. 5-1, step 3 (N = 8 patterns for Table 1).
+
+    Parameters
+    ----------
+    energies : array
+        E(n) of each pattern of the epoch.
+
+    Returns
+    -------
+    E_G : float
+
+    Examples
+    --------
+    >>> global_error([0.1, 0.3])
+    0.2
+    """
+    return float(np.mean(np.asarray(energies, dtype=float)))
+
+
+def momentum_step(dw_prev, eta, delta, y, lam=0.8):
+    """Weight change of a layer by back-propagation with momentum.
+
+    .. math:: \\Delta w_{ji}(t+1) = \\eta\\, \\delta_j(t)\\, y_i(t)
+              + \\lambda\\, \\Delta w_{ji}(t)
+
+    Achour et al., eq. (10).
+
+    Parameters
+    ----------
+    dw_prev : array, shape (J, I)
+        The layer's previous weight change, Delta w(t).
+    eta : float
+        Learning rate of the layer.
+    delta : array, shape (J,)
+        Local gradients of the layer's J neurones.
+    y : array, shape (I,)
+        Input signals of the layer.
+    lam : float
+        Momentum constant lambda (the paper: 0.8).
+
+    Returns
+    -------
+    dw : array, shape (J, I)
+
+    Examples
+    --------
+    >>> momentum_step([[0.1, 0.0]], 0.5, [0.2], [1.0, 0.5]).round(6).tolist()
+    [[0.18, 0.05]]
+    """
+    delta = np.asarray(delta, dtype=float)
+    y = np.asarray(y, dtype=float)
+    return eta * delta[..., :, None] * y[..., None, :] + lam * np.asarray(
+        dw_prev, dtype=float
+    )
+
+
+def apply_step(w, dw):
+    """Apply a weight change.
+
+    .. math:: w_{ji}(t+1) = w_{ji}(t) + \\Delta w_{ji}(t+1)
+
+    Achour et al., eq. (11).
+
+    Parameters
+    ----------
+    w, dw : array, shape (J, I)
+
+    Returns
+    -------
+    w : array, shape (J, I)
+
+    Examples
+    --------
+    >>> apply_step([[1.0, 2.0]], [[0.18, 0.05]]).tolist()
+    [[1.18, 2.05]]
+    """
+    return np.asarray(w, dtype=float) + np.asarray(dw, dtype=float)
