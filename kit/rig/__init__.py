@@ -13,8 +13,9 @@ a long run does not drift by float rounding.  Angles are radians, lengths metres
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from dataclasses import asdict, dataclass
-from typing import Generator, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import simpy
 
