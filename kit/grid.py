@@ -1,0 +1,599 @@
+"""The occupancy grid: sonar cones projected on cells (sec. 6 and 7 of the paper).
+
+A grid of ``rows`` x ``cols`` square cells of side ``cell`` metres covers the
+floor; its origin is the room's lower-left corner and ``p[row, col]`` holds the
+occupancy probability of the cell whose lower-left corner is
+``(col * cell, row * cell)`` (row 0 at the bottom).  Each reading projects the
+sonar pattern of sec. 4 (eqs. 4-9) on the cells of its cone, turns it into
+p(M|o) (:func:`kit.equations.measurement_likelihood`), updates the cells with
+the Bayes rule of eq. (13) and passes their certainty values through the
+hysteresis comparator of Fig 12.  Every formula comes from
+:mod:`kit.equations`; this module only decides which cells a reading touches.
+
+**Which cells are in the cone (the kit's reading).**  A cell is represented
+by its centre.  Seen from the sensor at ``(x, y)`` with the beam's axis along
+``bearing``, the centre is at distance delta and angle theta (wrapped to
+[-pi, pi[).  A reading updates exactly the cells whose centre gets some
+evidence from the pattern, ``P_E(delta, theta) > 0`` or
+``P_O(delta, theta) > 0``: ``|theta| < omega/2`` and ``R_min <= delta < R - eps``
+(probably empty) or ``R - eps < delta < R + eps`` (probably occupied).  A
+centre where both profiles vanish would get p(M|o) = 1/2, which leaves p
+unchanged; such a cell is not touched, so its hysteresis state stays unknown
+until some evidence reaches it.
+
+**eps, the band's half-width.**  By default ``eps`` is one cell side
+(``eps=None``); the scenario files write 0.2 m, about one 0.19812 m cell.  With
+``eps`` below half a cell the occupied band, 2 eps wide, can fall between cell
+centres and the arc would leave no trace, so keep ``eps`` near one cell.
+
+**Readings without an echo.**  ``r=None`` (or NaN, or a range above ``rmax``)
+is a reading without an echo: the paper rejects it (``no_echo="skip"``, the
+default); ``no_echo="clear"`` instead empties the cone up to ``rmax`` with the
+probably-empty profile of eq. (5) taken with ``R - eps = rmax`` and no occupied
+band.  Ranges up to ``rmin`` are rejected as in sec. 3-2.
+
+**Two update rules.**  ``update="paper"``: eq. (13) then Fig 12's hysteresis
+on v = 2p - 1.  ``update="logodds"``: the standard log-odds rule with clamping,
+as OctoMap does it: ``l += logit(p(M|o))`` clamped to ``[logit(p_min),
+logit(p_max)]`` (OctoMap's 0.12 and 0.97 by default), ``p = 1 / (1 + exp(-l))``
+and the state is OctoMap's plain threshold: occupied when ``p > 1/2``.
+
+Cost: a reading only visits the cells of its cone's bounding box, so its cost
+does not grow with the grid; :meth:`OccupancyGrid.integrate_many` computes the
+geometry of many readings at once and then applies the updates in order.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from kit import equations as eq
+from kit.errors import KitError
+
+__all__ = ["OccupancyGrid", "UPDATES", "NO_ECHO"]
+
+#: Update rules (the ``update`` model parameter).
+UPDATES = ("paper", "logodds")
+#: Policies for readings without an echo (the ``no_echo`` model parameter).
+NO_ECHO = ("skip", "clear")
+
+#: Default beam width in the plane, rad (the paper: about 30 deg, sec. 4).
+OMEGA = float(np.radians(30.0))
+
+_FORMAT = 1  # version of the .npz layout written by save()
+_MARGIN = 1e-9  # m, widens bounding boxes against rounding at their edges
+_CHUNK = 20_000  # bounding-box cells handled at once by integrate_many
+
+# The model parameters saved with a grid, in the order of the constructor.
+_MODEL = ("omega", "eps", "rmin", "rmax", "k", "update", "no_echo", "t_o", "t_e")
+_EXTRA = ("p_min", "p_max")
+
+
+def _logit(p):
+    return np.log(p) - np.log1p(-p)
+
+
+class OccupancyGrid:
+    """An occupancy grid updated by sonar readings (Achour et al., sec. 6-7).
+
+    Parameters
+    ----------
+    cols, rows : int
+        Size of the grid in cells (the paper's runs: 75 x 45).
+    cell : float, m
+        Side of a square cell (the paper: 0.65 ft = 0.19812 m).
+    omega : float, rad
+        Beam width in the plane, in (0, pi) (the paper: 30 deg).
+    eps : float or None, m
+        Mean sonar deviation error, the half-width of the occupied band
+        (> 0; None: one cell side, see the module's notes).
+    rmin, rmax : float, m
+        Ranges outside ]rmin, rmax] are rejected (sec. 3-2: 9.45 mm, 8 m).
+    k : float
+        Confidence in the sensor model, in (0, 1), of
+        :func:`kit.equations.measurement_likelihood`.
+    update : {"paper", "logodds"}
+        Bayes rule of eq. (13) with Fig 12's hysteresis, or log-odds with
+        clamping as OctoMap.
+    no_echo : {"skip", "clear"}
+        Readings without an echo are rejected, or clear the cone up to rmax.
+    t_o, t_e : float
+        Hysteresis thresholds on v, -1 <= t_e <= t_o <= 1 (the paper: 0.25,
+        0.1).
+    p_min, p_max : float
+        Clamping bounds of the log-odds rule, as probabilities,
+        0 < p_min < 1/2 < p_max < 1 (OctoMap: 0.12, 0.97).
+
+    Attributes
+    ----------
+    p : ndarray of float, shape (rows, cols)
+        Occupancy probability of each cell, 0.5 before any reading (sec. 7).
+    state : ndarray of int8, shape (rows, cols)
+        Hysteresis state: -1 empty, 0 unknown (never updated), +1 occupied.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = OccupancyGrid(20, 10, 0.2)
+    >>> g.p.shape, float(g.p[0, 0]), int(g.state[0, 0])
+    ((10, 20), 0.5, 0)
+    >>> g.integrate(0.1, 1.1, 0.0, 2.0)          # a wall 2 m ahead, along +x
+    >>> col, row = g.w2g(2.1, 1.1)               # the cell on the arc
+    >>> int(g.state[row, col]), int(g.classes[row, col])
+    (1, 3)
+    >>> col, row = g.w2g(1.0, 1.1)               # a cell half-way along the axis
+    >>> int(g.state[row, col]), bool(g.v[row, col] < 0)
+    (-1, True)
+    """
+
+    def __init__(
+        self,
+        cols,
+        rows,
+        cell,
+        *,
+        omega=OMEGA,
+        eps=None,
+        rmin=0.00945,
+        rmax=8.0,
+        k=0.9,
+        update="paper",
+        no_echo="skip",
+        t_o=0.25,
+        t_e=0.1,
+        p_min=0.12,
+        p_max=0.97,
+    ):
+        self.cols = _count("cols", cols)
+        self.rows = _count("rows", rows)
+        self.cell = _number("cell", cell)
+        if not self.cell > 0:
+            raise ValueError(f"cell must be > 0 m, got {cell!r}")
+        self.omega = _number("omega", omega)
+        if not 0 < self.omega < math.pi:
+            raise ValueError(f"omega must be in (0, pi) rad, got {omega!r}")
+        self.eps = self.cell if eps is None else _number("eps", eps)
+        if not self.eps > 0:
+            raise ValueError(f"eps must be > 0 m, got {eps!r}")
+        self.rmin = _number("rmin", rmin)
+        if not self.rmin >= 0:
+            raise ValueError(f"rmin must be >= 0 m, got {rmin!r}")
+        self.rmax = _number("rmax", rmax)
+        if not self.rmax > self.rmin:
+            raise ValueError(f"rmax must be > rmin, got rmax={rmax!r}, rmin={rmin!r}")
+        self.k = _number("k", k)
+        if not 0 < self.k < 1:
+            raise ValueError(f"k must be in (0, 1), got {k!r}")
+        if update not in UPDATES:
+            raise ValueError(f"update must be one of {UPDATES}, got {update!r}")
+        self.update = str(update)
+        if no_echo not in NO_ECHO:
+            raise ValueError(f"no_echo must be one of {NO_ECHO}, got {no_echo!r}")
+        self.no_echo = str(no_echo)
+        self.t_o = _number("t_o", t_o)
+        self.t_e = _number("t_e", t_e)
+        if not -1 <= self.t_o <= 1:
+            raise ValueError(f"t_o must be in [-1, 1], got {t_o!r}")
+        if not -1 <= self.t_e <= self.t_o:
+            raise ValueError(f"t_e must be in [-1, t_o], got t_e={t_e!r}, t_o={t_o!r}")
+        self.p_min = _number("p_min", p_min)
+        if not 0 < self.p_min < 0.5:
+            raise ValueError(f"p_min must be in (0, 0.5), got {p_min!r}")
+        self.p_max = _number("p_max", p_max)
+        if not 0.5 < self.p_max < 1:
+            raise ValueError(f"p_max must be in (0.5, 1), got {p_max!r}")
+        self.l_min = float(_logit(self.p_min))
+        self.l_max = float(_logit(self.p_max))
+
+        self.p = np.full((self.rows, self.cols), 0.5)
+        self.state = np.zeros((self.rows, self.cols), dtype=np.int8)
+        # Log-odds of p, kept exactly for the "logodds" rule.
+        self.l = np.zeros((self.rows, self.cols)) if self.update == "logodds" else None
+        # Per-cell geometry, computed once: the cells' centres.
+        self._xc = (np.arange(self.cols) + 0.5) * self.cell
+        self._yc = (np.arange(self.rows) + 0.5) * self.cell
+
+    # --- views -------------------------------------------------------------------
+
+    @property
+    def v(self):
+        """Certainty values v = 2p - 1 (:func:`kit.equations.certainty`)."""
+        return eq.certainty(self.p)
+
+    @property
+    def classes(self):
+        """The six classes of Table 3 and 0 unknown (:func:`kit.equations.classify`)."""
+        return eq.classify(self.v)
+
+    @property
+    def model(self):
+        """The model parameters, as a dict ready to pass to the constructor."""
+        return {name: getattr(self, name) for name in _MODEL + _EXTRA}
+
+    @property
+    def shape(self):
+        """``(rows, cols)``, the shape of :attr:`p`."""
+        return (self.rows, self.cols)
+
+    def __repr__(self):
+        return (
+            f"OccupancyGrid({self.cols}, {self.rows}, {self.cell!r}, "
+            + ", ".join(f"{k}={v!r}" for k, v in self.model.items())
+            + ")"
+        )
+
+    # --- coordinates ---------------------------------------------------------
+
+    def w2g(self, x, y):
+        """Cell ``(col, row)`` holding the point ``(x, y)`` (metres).
+
+        Cells are half-open: ``col = floor(x / cell)``.  Points outside the grid
+        give indices outside ``[0, cols[`` x ``[0, rows[``; check them with
+        :meth:`contains`.
+
+        Parameters
+        ----------
+        x, y : float or array, m
+
+        Returns
+        -------
+        col, row : int or array of int
+
+        Examples
+        --------
+        >>> OccupancyGrid(75, 45, 0.19812).w2g(10.5 * 0.19812, 10.5 * 0.19812)
+        (10, 10)
+        """
+        col = np.floor(np.asarray(x, dtype=float) / self.cell).astype(np.int64)
+        row = np.floor(np.asarray(y, dtype=float) / self.cell).astype(np.int64)
+        if col.ndim == 0 and row.ndim == 0:
+            return int(col), int(row)
+        return col, row
+
+    def g2w(self, col, row):
+        """Centre ``(x, y)`` in metres of the cell ``(col, row)``.
+
+        Parameters
+        ----------
+        col, row : int or array of int
+
+        Returns
+        -------
+        x, y : float or array, m
+
+        Examples
+        --------
+        >>> OccupancyGrid(10, 10, 0.5).g2w(0, 3)
+        (0.25, 1.75)
+        """
+        x = (np.asarray(col, dtype=float) + 0.5) * self.cell
+        y = (np.asarray(row, dtype=float) + 0.5) * self.cell
+        if x.ndim == 0 and y.ndim == 0:
+            return float(x), float(y)
+        return x, y
+
+    def contains(self, col, row):
+        """Whether ``(col, row)`` is a cell of the grid (bool or array of bool)."""
+        col = np.asarray(col)
+        row = np.asarray(row)
+        inside = (col >= 0) & (col < self.cols) & (row >= 0) & (row < self.rows)
+        return bool(inside) if inside.ndim == 0 else inside
+
+    # --- readings ------------------------------------------------------------
+
+    def integrate(self, x, y, bearing, r):
+        """Integrate one reading: project its cone and update its cells.
+
+        The cells of the cone (see the module's notes) get p(M|o) from eqs.
+        (4)-(9) and :func:`kit.equations.measurement_likelihood`, then the
+        grid's update rule (eq. (13) and Fig 12, or log-odds).  Only the
+        cone's bounding box is visited.
+
+        Parameters
+        ----------
+        x, y : float, m
+            Position of the sensor.
+        bearing : float, rad
+            World direction of the beam's axis (0 = +x, counter-clockwise).
+        r : float or None, m
+            Range measured; None (or NaN, or above ``rmax``) when no echo came
+            back, handled by the ``no_echo`` policy.  Ranges up to ``rmin`` are
+            rejected.
+
+        Examples
+        --------
+        >>> g = OccupancyGrid(20, 10, 0.2)
+        >>> g.integrate(0.1, 1.1, 0.0, None)          # no echo: skipped
+        >>> int((g.state != 0).sum())
+        0
+        """
+        self.integrate_many([x], [y], [bearing], [np.nan if r is None else r])
+
+    def integrate_many(self, xs, ys, bearings, rs):
+        """Integrate readings in order; the same result as :meth:`integrate` on each.
+
+        The cones' geometry and p(M|o) are computed for all the readings at
+        once; the updates, which depend on their order (hysteresis, clamping),
+        are then applied reading after reading.
+
+        Parameters
+        ----------
+        xs, ys, bearings : array_like of float, shape (n,)
+            Sensor positions (m) and beam bearings (rad).
+        rs : array_like, shape (n,)
+            Ranges (m); None or NaN for no echo.
+
+        Examples
+        --------
+        >>> g1, g2 = OccupancyGrid(20, 10, 0.2), OccupancyGrid(20, 10, 0.2)
+        >>> xs, ys, bs, rs = [0.1, 3.9], [1.1, 1.0], [0.0, np.pi], [2.0, 1.5]
+        >>> g1.integrate_many(xs, ys, bs, rs)
+        >>> for reading in zip(xs, ys, bs, rs):
+        ...     g2.integrate(*reading)
+        >>> bool((g1.p == g2.p).all() and (g1.state == g2.state).all())
+        True
+        """
+        xs, ys, bs, r_eff, r_out, echo = self._readings(xs, ys, bearings, rs)
+        if xs.size == 0:
+            return
+        # Bounding boxes of every cone, then the geometry chunk by chunk.
+        c0, c1, r0, r1 = self._boxes(xs, ys, bs, r_out)
+        n = np.maximum(c1 - c0, 0) * np.maximum(r1 - r0, 0)
+        start = 0
+        while start < xs.size:
+            stop = start + 1
+            total = int(n[start])
+            while stop < xs.size and total + n[stop] <= _CHUNK:
+                total += int(n[stop])
+                stop += 1
+            part = slice(start, stop)
+            flat, pmo, bounds = self._cones(
+                xs[part], ys[part], bs[part], r_eff[part], r_out[part], echo[part],
+                c0[part], c1[part], r0[part], r1[part], n[part],
+            )  # fmt: skip
+            self._apply(flat, pmo, bounds)
+            start = stop
+
+    def arc_cells(self, x, y, bearing, r, n=4):
+        """The ``n`` cells spread across the cone's arc at range ``r``.
+
+        The arc is cut in ``n`` equal sectors across ``[-omega/2, omega/2]``;
+        the cells holding their middle points are returned in order of
+        increasing theta (from the beam's right to its left).  Points outside
+        the grid are moved to its nearest border cell.  NN1's inputs are the
+        certainty values ``v`` of the 4 arc cells of each cone (Achour et
+        al., sec. 5-1, Fig 8).
+
+        Parameters
+        ----------
+        x, y : float, m
+        bearing : float, rad
+        r : float, m
+            Range of the arc (> 0).
+        n : int
+            Number of cells (>= 1).
+
+        Returns
+        -------
+        rows, cols : ndarray of int, shape (n,)
+            Ready to index :attr:`p`, :attr:`v` or :attr:`state`.
+
+        Examples
+        --------
+        >>> g = OccupancyGrid(20, 10, 0.2)
+        >>> rows, cols = g.arc_cells(0.1, 1.1, 0.0, 2.0)
+        >>> rows.tolist(), cols.tolist()
+        ([3, 4, 6, 7], [10, 10, 10, 10])
+        >>> g.integrate(0.1, 1.1, 0.0, 2.0)
+        >>> (g.v[rows, cols] > 0).tolist()          # the echo filled the arc
+        [True, True, True, True]
+        """
+        n = _count("n", n)
+        r = _number("r", r)
+        if not r > 0:
+            raise ValueError(f"r must be > 0 m, got {r!r}")
+        theta = -self.omega / 2 + (np.arange(n) + 0.5) * self.omega / n
+        a = _number("bearing", bearing) + theta
+        col, row = self.w2g(
+            _number("x", x) + r * np.cos(a), _number("y", y) + r * np.sin(a)
+        )
+        return np.clip(row, 0, self.rows - 1), np.clip(col, 0, self.cols - 1)
+
+    # --- saving --------------------------------------------------------------
+
+    def save(self, path):
+        """Write the grid and its model parameters to ``path`` (``.npz``).
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> g = OccupancyGrid(20, 10, 0.2, update="logodds")
+        >>> g.integrate(0.1, 1.1, 0.3, 1.5)
+        >>> path = os.path.join(tempfile.mkdtemp(), "map.npz")
+        >>> g.save(path)
+        >>> h = OccupancyGrid.load(path)
+        >>> bool((h.p == g.p).all()), h.update, h.model == g.model
+        (True, 'logodds', True)
+        """
+        fields = {name: np.asarray(value) for name, value in self.model.items()}
+        fields.update(
+            format=np.asarray(_FORMAT),
+            cols=np.asarray(self.cols),
+            rows=np.asarray(self.rows),
+            cell=np.asarray(self.cell),
+            p=self.p,
+            state=self.state,
+        )
+        if self.l is not None:
+            fields["l"] = self.l
+        try:
+            with open(path, "wb") as f:
+                np.savez(f, **fields)
+        except OSError as err:
+            raise KitError(f"{os.fspath(path)}: cannot write the grid ({err})") from err
+
+    @classmethod
+    def load(cls, path):
+        """Read a grid written by :meth:`save`.
+
+        Raises
+        ------
+        kit.errors.KitError
+            If the file cannot be read or is not a grid; the message names it.
+        """
+        name = os.fspath(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields = {key: data[key] for key in data.files}
+        except (OSError, ValueError, EOFError) as err:
+            raise KitError(f"{name}: not a grid file ({err})") from err
+        need = ("format", "cols", "rows", "cell", "p", "state") + _MODEL + _EXTRA
+        for key in need:
+            if key not in fields:
+                raise KitError(f"{name}: not a grid file (no field '{key}')")
+        if int(fields["format"]) != _FORMAT:
+            raise KitError(f"{name}: grid format {int(fields['format'])} unknown")
+        model = {key: fields[key].item() for key in _MODEL + _EXTRA}
+        try:
+            grid = cls(
+                int(fields["cols"]), int(fields["rows"]), float(fields["cell"]), **model
+            )
+        except ValueError as err:
+            raise KitError(f"{name}: {err}") from err
+        for key, dtype in (("p", float), ("state", np.int8), ("l", float)):
+            if key == "l" and grid.l is None:
+                continue
+            if key not in fields or fields[key].shape != grid.shape:
+                raise KitError(f"{name}: field '{key}' missing or not {grid.shape}")
+            setattr(grid, key, fields[key].astype(dtype))
+        return grid
+
+    # --- the work ------------------------------------------------------------
+
+    def _readings(self, xs, ys, bearings, rs):
+        """Validate readings; keep those to integrate with their cone's ranges."""
+        xs = np.asarray(xs, dtype=float).ravel()
+        ys = np.asarray(ys, dtype=float).ravel()
+        bs = np.asarray(bearings, dtype=float).ravel()
+        rs = np.asarray(
+            [np.nan if r is None else r for r in np.ravel(np.asarray(rs, dtype=object))]
+            if np.asarray(rs).dtype == object
+            else rs,
+            dtype=float,
+        ).ravel()
+        if not xs.size == ys.size == bs.size == rs.size:
+            raise ValueError(
+                "xs, ys, bearings and rs must have the same length, got "
+                f"{xs.size}, {ys.size}, {bs.size}, {rs.size}"
+            )
+        for name, a in (("x", xs), ("y", ys), ("bearing", bs)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must be finite")
+        echo = rs <= self.rmax  # False for NaN too
+        keep = echo & (rs > self.rmin)
+        # The probably-empty profile's R (eq. 5) and the cone's outer radius.
+        r_eff = np.where(echo, rs, self.rmax + self.eps)
+        r_out = np.where(echo, rs + self.eps, self.rmax)
+        if self.no_echo == "clear":
+            keep |= ~echo
+        return xs[keep], ys[keep], bs[keep], r_eff[keep], r_out[keep], echo[keep]
+
+    def _boxes(self, xs, ys, bs, r_out):
+        """Column and row ranges [c0, c1[, [r0, r1[ of each cone's bounding box."""
+        half = self.omega / 2
+        px = [xs, xs + r_out * np.cos(bs - half), xs + r_out * np.cos(bs + half)]
+        py = [ys, ys + r_out * np.sin(bs - half), ys + r_out * np.sin(bs + half)]
+        for a in (0.0, np.pi / 2, np.pi, -np.pi / 2):
+            # The arc reaches its extreme in direction a if a is inside the beam.
+            inside = np.abs((a - bs + np.pi) % (2 * np.pi) - np.pi) <= half
+            px.append(np.where(inside, xs + r_out * math.cos(a), xs))
+            py.append(np.where(inside, ys + r_out * math.sin(a), ys))
+        lo_x, hi_x = np.min(px, axis=0) - _MARGIN, np.max(px, axis=0) + _MARGIN
+        lo_y, hi_y = np.min(py, axis=0) - _MARGIN, np.max(py, axis=0) + _MARGIN
+        # Cells whose centre (i + 1/2) * cell lies in [lo, hi].
+        c0 = np.clip(np.ceil(lo_x / self.cell - 0.5), 0, self.cols).astype(np.int64)
+        c1 = np.clip(np.floor(hi_x / self.cell - 0.5) + 1, 0, self.cols).astype(
+            np.int64
+        )
+        r0 = np.clip(np.ceil(lo_y / self.cell - 0.5), 0, self.rows).astype(np.int64)
+        r1 = np.clip(np.floor(hi_y / self.cell - 0.5) + 1, 0, self.rows).astype(
+            np.int64
+        )
+        return c0, c1, r0, r1
+
+    def _cones(self, xs, ys, bs, r_eff, r_out, echo, c0, c1, r0, r1, n):
+        """Flat indices and p(M|o) of the informed cells of each cone, in order."""
+        width = np.maximum(c1 - c0, 0)
+        which = np.repeat(np.arange(xs.size), n)
+        offset = np.arange(which.size) - np.repeat(np.cumsum(n) - n, n)
+        w = width[which]
+        col = c0[which] + offset % w
+        row = r0[which] + offset // w
+        dx = self._xc[col] - xs[which]
+        dy = self._yc[row] - ys[which]
+        d2 = dx * dx + dy * dy
+        near = (d2 <= (r_out * r_out)[which]) & (d2 >= self.rmin * self.rmin)
+        which, col, row = which[near], col[near], row[near]
+        dx, dy = dx[near], dy[near]
+        delta = np.sqrt(d2[near])
+        theta = (np.arctan2(dy, dx) - bs[which] + np.pi) % (2 * np.pi) - np.pi
+        pe = eq.p_empty(delta, theta, r_eff[which], self.eps, self.rmin, self.omega)
+        po = eq.p_occupied(delta, theta, r_eff[which], self.eps, self.omega)
+        po = np.where(echo[which], po, 0.0)
+        informed = (pe > 0) | (po > 0)
+        which = which[informed]
+        flat = row[informed] * self.cols + col[informed]
+        pmo = eq.measurement_likelihood(pe[informed], po[informed], self.k)
+        bounds = np.searchsorted(which, np.arange(xs.size + 1))
+        return flat, np.asarray(pmo, dtype=float), bounds
+
+    def _apply(self, flat, pmo, bounds):
+        """Apply each reading's update, in order (a cell appears once per reading)."""
+        p = self.p.reshape(-1)
+        state = self.state.reshape(-1)
+        if self.update == "paper":
+            for i in range(bounds.size - 1):
+                s, e = bounds[i], bounds[i + 1]
+                if s == e:
+                    continue
+                idx = flat[s:e]
+                p_new = eq.bayes_update(p[idx], pmo[s:e])
+                p[idx] = p_new
+                state[idx] = eq.hysteresis(
+                    state[idx], eq.certainty(p_new), self.t_o, self.t_e
+                )
+        else:
+            lo = self.l.reshape(-1)
+            dl = _logit(pmo)
+            for i in range(bounds.size - 1):
+                s, e = bounds[i], bounds[i + 1]
+                if s == e:
+                    continue
+                idx = flat[s:e]
+                l_new = np.clip(lo[idx] + dl[s:e], self.l_min, self.l_max)
+                lo[idx] = l_new
+                p[idx] = 1.0 / (1.0 + np.exp(-l_new))
+                state[idx] = np.where(l_new > 0, eq.OCCUPIED, eq.EMPTY)
+
+
+def _number(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def _count(name, value):
+    try:
+        ok = not isinstance(value, bool) and int(value) == value and value >= 1
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+    return int(value)
