@@ -446,7 +446,7 @@ class SimRig:
         return True
 
     def turn(self, angle: float):
-        """Turn the base in place by ``angle`` rad; a 90 deg turn takes ``turn_time``."""
+        """Turn the base in place by ``angle`` rad (90 deg in ``turn_time``)."""
         yield self.env.timeout(ticks(self.turn_time * abs(angle) / HALF_PI))
         self._h = _snap_heading(self._h + angle)
         self.log.append(self.env.now, TURN, angle, self._h)
@@ -527,30 +527,16 @@ def _pose_key(x, y, h, cell):
 def cone_inputs(grid, x, y, bearing, r, safety, n=4) -> np.ndarray:
     """NN1's inputs for one cone: the ``n`` cone-arc cells' certainty values.
 
-    Zero when the (averaged) echo is absent or beyond the safety distance
-    (DESIGN.md, sec. 5-1: "All the inputs are set to zero if there is no
-    reflected echo").
+    The values ``v`` of the cells ``grid.arc_cells(x, y, bearing, r, n)``,
+    clipped to [0, 1] (NN1 reads only occupancy: a cell believed empty is as
+    good as free); zero when the (averaged) echo is absent or beyond the
+    safety distance (sec. 5-1: "All the inputs are set to zero if there is no
+    reflected echo"; DESIGN.md).
     """
     if r is None or r > safety:
         return np.zeros(n)
-    cells = grid.arc_cells(x, y, bearing, r, n=n)
-    return _cell_values(grid.v, cells, n)
-
-
-def _cell_values(v, cells, n):
-    cells = np.asarray(cells)
-    if cells.size == 0:
-        return np.zeros(n)
-    if cells.ndim == 2 and cells.shape[1] == 2:
-        vals = v[cells[:, 0], cells[:, 1]]
-    elif cells.ndim == 2 and cells.shape[0] == 2:
-        vals = v[cells[0], cells[1]]
-    else:
-        vals = v.ravel()[cells]
-    out = np.zeros(n)
-    vals = np.asarray(vals, dtype=float)[:n]
-    out[: len(vals)] = vals
-    return out
+    rows, cols = grid.arc_cells(x, y, bearing, r, n=n)
+    return np.clip(np.asarray(grid.v)[rows, cols], 0.0, 1.0).astype(float)
 
 
 def controller(

@@ -207,7 +207,8 @@ class StandInGrid:
         c = int((x + r * math.cos(bearing)) / self.cell)
         w = int((y + r * math.sin(bearing)) / self.cell)
         rows, cols = self.v.shape
-        return np.array([[min(max(w, 0), rows - 1), min(max(c, 0), cols - 1)]] * n)
+        w, c = min(max(w, 0), rows - 1), min(max(c, 0), cols - 1)
+        return np.full(n, w), np.full(n, c)
 
 
 def nn1_standin(x):

@@ -1,0 +1,403 @@
+"""The paper's figures (sec. 8): the symbol map, the 3D view, the cell matrix.
+
+Achour et al. show each run as (a)/(e) the room with the robot's trajectory,
+(b)/(g) the final map drawn with symbols, three levels each of emptiness and
+occupancy with unknown cells left white, (c)/(h) a 3D view where occupancy
+makes peaks, emptiness valleys and unknown cells a flat surface, and (d)/(i) a
+matrix of the cell values of a part of the room.  This module draws them from
+plain arrays (so a notebook can call it on any grid), plus two figures of the
+kit's own: the ground truth and a timeline of one position's scan.
+
+Every function draws on a new :class:`matplotlib.figure.Figure` (no pyplot
+state) and, given a ``path``, saves it atomically (a temporary file in the
+same folder, then :func:`os.replace`).  Axes are in cells, as the paper's
+(1 unit = 1 cell).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+__all__ = [
+    "SYMBOLS",
+    "atomic_write",
+    "map2d",
+    "map3d",
+    "truth_figure",
+    "timeline",
+    "matrix_text",
+    "matrix_window",
+]
+
+#: How the 2D map draws each class of NN2 (marker, colour, size, label).
+SYMBOLS = {
+    3: ("s", "black", 16, "highly occupied"),
+    2: ("x", "firebrick", 14, "fairly occupied"),
+    1: ("+", "orange", 12, "weakly occupied"),
+    -1: (".", "lightskyblue", 6, "weakly empty"),
+    -2: ("o", "cornflowerblue", 5, "fairly empty"),
+    -3: ("o", "navy", 9, "highly empty"),
+}
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[str], None]) -> Path:
+    """Write a file atomically: ``write(tmp)`` then ``os.replace(tmp, path)``.
+
+    A run killed half-way leaves either the old file or the new one, never a
+    half-written one (the temporary file is removed on error).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = atomic_write(d / "a.txt", lambda tmp: pathlib.Path(tmp).write_text("hi"))
+    >>> (d / "a.txt").read_text(), sorted(p.name for p in d.iterdir())
+    ('hi', ['a.txt'])
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _save(fig: Figure, path, dpi=110) -> Path | None:
+    if path is None:
+        return None
+    FigureCanvasAgg(fig)
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi))
+
+
+def _cells(points, cell):
+    """Metres to cell units (1 unit = 1 cell side)."""
+    return np.asarray(points, dtype=float) / float(cell)
+
+
+def map2d(
+    classes: np.ndarray,
+    cell: float,
+    *,
+    trajectory: np.ndarray | None = None,
+    starts: Sequence[tuple[float, float]] = (),
+    stop: tuple[float, float] | None = None,
+    segments: np.ndarray | None = None,
+    title: str | None = None,
+    path=None,
+) -> Figure:
+    """The paper's symbol map (Fig (b)/(g)) with the trajectory (Fig (a)/(e)).
+
+    Parameters
+    ----------
+    classes : ndarray of int, shape (rows, cols)
+        NN2's class of each cell: -3/-2/-1 highly/fairly/weakly empty,
+        1/2/3 weakly/fairly/highly occupied, 0 unknown (left white).
+    cell : float, m
+        Cell side; positions below are in metres and drawn in cells.
+    trajectory : ndarray, shape (n, >= 3), optional
+        Rows ``(t, x, y, ...)``; drawn as a solid line, one per scan when a
+        fifth column holds the scan index.
+    starts : sequence of (x, y), m
+        Each scan's start, marked with a triangle and its number.
+    stop : (x, y), m, optional
+        The stop point, marked with a star.
+    segments : ndarray, shape (m, 2, 2), m, optional
+        The room's surfaces, drawn thin and grey for reference.
+    path : str or Path, optional
+        Where to save the figure (PNG).
+
+    Examples
+    --------
+    >>> c = np.zeros((5, 8), dtype=int); c[0, :] = 3; c[2, 2:6] = -3
+    >>> fig = map2d(c, 0.2, trajectory=np.array([[0, 0.5, 0.5], [1, 1.1, 0.5]]))
+    >>> len(fig.axes[0].collections) >= 2
+    True
+    """
+    classes = np.asarray(classes)
+    rows, cols = classes.shape
+    fig = Figure(figsize=(9.0, 9.0 * rows / cols + 1.2))
+    ax = fig.add_subplot(1, 1, 1)
+    if segments is not None and len(segments):
+        s = _cells(segments, cell)
+        for a, b in s:
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="0.8", lw=0.8, zorder=1)
+    for k, (marker, colour, size, label) in SYMBOLS.items():
+        r, c = np.nonzero(classes == k)
+        if r.size == 0:
+            continue
+        filled = not (k == -2)
+        ax.scatter(
+            c + 0.5,
+            r + 0.5,
+            s=size,
+            marker=marker,
+            c=colour if filled else "none",
+            edgecolors=None if filled or marker in "x+." else colour,
+            linewidths=0.8,
+            label=f"{label} ({r.size})",
+            zorder=2,
+        )
+    if trajectory is not None and len(trajectory):
+        traj = np.asarray(trajectory, dtype=float)
+        scan = traj[:, 4] if traj.shape[1] > 4 else np.zeros(len(traj))
+        first = True
+        for k in np.unique(scan):
+            part = traj[scan == k]
+            xy = _cells(part[:, 1:3], cell)
+            ax.plot(
+                xy[:, 0],
+                xy[:, 1],
+                "-",
+                color="green",
+                lw=1.4,
+                zorder=3,
+                label="trajectory" if first else None,
+            )
+            first = False
+    for i, st in enumerate(starts):
+        x, y = _cells(st[:2], cell)
+        ax.plot(x, y, "^", color="green", ms=9, mec="black", zorder=4)
+        ax.annotate(str(i + 1), (x, y), xytext=(4, 4), textcoords="offset points")
+    if stop is not None:
+        x, y = _cells(stop, cell)
+        ax.plot(x, y, "*", color="gold", ms=14, mec="black", zorder=4, label="stop")
+    ax.set_xlim(0, cols)
+    ax.set_ylim(0, rows)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.set_title(title or "Map (NN2 classes); unknown cells white")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
+def map3d(v: np.ndarray, *, title: str | None = None, path=None) -> Figure:
+    """The 3D view (Fig (c)/(h)): peaks occupied, valleys empty, flat unknown.
+
+    Parameters
+    ----------
+    v : ndarray, shape (rows, cols)
+        Certainty values in [-1, 1] (0 unknown).
+
+    Examples
+    --------
+    >>> fig = map3d(np.zeros((4, 6)))
+    >>> fig.axes[0].name
+    '3d'
+    """
+    v = np.asarray(v, dtype=float)
+    rows, cols = v.shape
+    fig = Figure(figsize=(9.0, 6.0))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    X, Y = np.meshgrid(np.arange(cols) + 0.5, np.arange(rows) + 0.5)
+    ax.plot_surface(
+        X, Y, v, cmap="coolwarm", vmin=-1, vmax=1, rstride=1, cstride=1, lw=0
+    )
+    ax.set_zlim(-1, 1)
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.set_zlabel("v")
+    ax.view_init(elev=40, azim=-60)
+    ax.set_box_aspect((cols, rows, 0.35 * max(rows, cols)))
+    ax.set_title(title or "3D view: peaks occupied, valleys empty, flat unknown")
+    _save(fig, path)
+    return fig
+
+
+def truth_figure(
+    truth: np.ndarray,
+    cell: float,
+    *,
+    segments: np.ndarray | None = None,
+    title: str | None = None,
+    path=None,
+) -> Figure:
+    """The ground truth raster (what :func:`kit.metrics.rasterize` gives).
+
+    Examples
+    --------
+    >>> fig = truth_figure(np.eye(4, dtype=int), 0.2)
+    >>> tuple(float(x) for x in fig.axes[0].get_xlim())
+    (0.0, 4.0)
+    """
+    truth = np.asarray(truth)
+    rows, cols = truth.shape
+    fig = Figure(figsize=(9.0, 9.0 * rows / cols + 0.8))
+    ax = fig.add_subplot(1, 1, 1)
+    t = truth.astype(float)
+    ax.imshow(
+        t,
+        origin="lower",
+        extent=(0, cols, 0, rows),
+        cmap="Greys",
+        vmin=min(0.0, float(t.min())),
+        vmax=max(1.0, float(t.max())),
+        interpolation="nearest",
+    )
+    if segments is not None and len(segments):
+        for a, b in _cells(segments, cell):
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:red", lw=1.0)
+    ax.set_xlim(0, cols)
+    ax.set_ylim(0, rows)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.set_title(title or "Ground truth (occupied cells dark; surfaces red)")
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
+#: Rows of the timeline, top to bottom.
+TIMELINE_ROWS = ("emit", "echo", "silence", "burst", "pan", "tilt", "move", "turn")
+
+
+def timeline(
+    t: np.ndarray,
+    kind: Sequence[str],
+    a: np.ndarray | None = None,
+    *,
+    durations: dict[str, np.ndarray] | None = None,
+    title: str | None = None,
+    path=None,
+) -> Figure:
+    """One position's scan on a time axis: emissions, echoes, steps, moves.
+
+    Parameters
+    ----------
+    t : ndarray of int, us
+        Event times (a slice of the event log).
+    kind : sequence of str
+        Event kind names (``kit.sim.EVENT_KINDS``).
+    a : ndarray, optional
+        The events' first value (for echoes the counter's N), used for labels.
+    durations : dict, optional
+        For ``move`` and ``turn`` events, their durations in s (the bar is
+        drawn ending at the event, which is logged when the motion ends).
+
+    Examples
+    --------
+    >>> fig = timeline(np.array([0, 17500, 100000]), ["emit", "echo", "pan"])
+    >>> [lab.get_text() for lab in fig.axes[0].get_yticklabels()][-2:]
+    ['echo', 'emit']
+    """
+    t = np.asarray(t, dtype=float) / 1e6
+    kind = np.asarray(kind)
+    t0 = float(t.min()) if t.size else 0.0
+    t = t - t0
+    fig = Figure(figsize=(10.0, 4.2))
+    ax = fig.add_subplot(1, 1, 1)
+    rows = list(TIMELINE_ROWS)
+    colours = dict(
+        zip(rows, ["tab:red", "tab:green", "0.5", "tab:pink", "tab:blue",
+                   "tab:cyan", "tab:orange", "tab:purple"], strict=True)
+    )  # fmt: skip
+    durations = durations or {}
+    for i, name in enumerate(rows):
+        sel = kind == name
+        if not np.any(sel):
+            continue
+        times = t[sel]
+        y = len(rows) - 1 - i
+        if name in durations:
+            d = np.broadcast_to(np.asarray(durations[name], dtype=float), times.shape)
+            ax.broken_barh(
+                list(zip(times - d, d, strict=True)),
+                (y - 0.3, 0.6),
+                color=colours[name],
+            )
+        else:
+            ax.vlines(times, y - 0.3, y + 0.3, color=colours[name], lw=1.0)
+    # Time of flight: a bar from each emission to its echo (or silence).
+    em = np.nonzero(kind == "emit")[0]
+    ends = np.nonzero((kind == "echo") | (kind == "silence"))[0]
+    y = len(rows) - 1
+    for e in em:
+        later = ends[ends > e]
+        if later.size:
+            ax.plot([t[e], t[later[0]]], [y, y], color="tab:red", lw=0.8, alpha=0.6)
+    ax.set_yticks(range(len(rows)))
+    ax.set_yticklabels(rows[::-1])
+    ax.set_ylim(-0.7, len(rows) - 0.3)
+    ax.set_xlabel(f"time (s) from t = {t0:.3f} s")
+    ax.set_title(title or "One position's scan")
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
+def matrix_window(
+    shape: tuple[int, int], centre: tuple[int, int], size=(12, 16)
+) -> tuple[slice, slice]:
+    """Rows and columns of a ``size`` window around ``centre`` (row, col), clipped.
+
+    Examples
+    --------
+    >>> matrix_window((45, 75), (10, 10), size=(4, 6))
+    (slice(8, 12, None), slice(7, 13, None))
+    """
+    rows, cols = shape
+    h, w = min(size[0], rows), min(size[1], cols)
+    r0 = int(np.clip(centre[0] - h // 2, 0, rows - h))
+    c0 = int(np.clip(centre[1] - w // 2, 0, cols - w))
+    return slice(r0, r0 + h), slice(c0, c0 + w)
+
+
+def matrix_text(
+    v: np.ndarray,
+    rows: slice,
+    cols: slice,
+    *,
+    classes: np.ndarray | None = None,
+    title: str | None = None,
+) -> str:
+    """The cell values of a part of the room, as the paper's (d)/(i).
+
+    Rows are printed top (highest y) to bottom, each labelled with its row
+    index; columns carry their index.  Values are the certainty values v =
+    2p - 1 with two decimals, ``.`` for unknown cells (never updated).
+
+    Examples
+    --------
+    >>> v = np.array([[0.0, -0.5], [0.25, 1.0]])
+    >>> print(matrix_text(v, slice(0, 2), slice(0, 2)))
+    # certainty values v = 2p - 1, rows 0-1 (top row first), columns 0-1
+    row\\col     0     1
+          1 +0.25 +1.00
+          0     . -0.50
+    """
+    v = np.asarray(v, dtype=float)
+    part = v[rows, cols]
+    r_idx = np.arange(v.shape[0])[rows]
+    c_idx = np.arange(v.shape[1])[cols]
+    known = part != 0
+    if classes is not None:
+        known = known | (np.asarray(classes)[rows, cols] != 0)
+    head = title or (
+        f"# certainty values v = 2p - 1, rows {r_idx[0]}-{r_idx[-1]} "
+        f"(top row first), columns {c_idx[0]}-{c_idx[-1]}"
+    )
+    lines = [head, "row\\col " + " ".join(f"{c:5d}" for c in c_idx)]
+    for i in range(part.shape[0] - 1, -1, -1):
+        cells = [
+            f"{x:+5.2f}" if k else "    ."
+            for x, k in zip(part[i], known[i], strict=True)
+        ]
+        lines.append(f"{r_idx[i]:7d} " + " ".join(cells))
+    return "\n".join(lines)
