@@ -1,0 +1,123 @@
+"""``kit check NN`` (a student grades one lesson) and ``kit grade DIR`` (an
+instructor grades a class)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kit import grading
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "check",
+        help="grade one lesson's exercise.py and show each test's points and hint",
+        description=(
+            "Run the grader of lesson NN on your lessons/NN_topic/exercise.py and "
+            "print each test, its points, a hint for each failure and the score."
+        ),
+    )
+    p.add_argument(
+        "lesson", help="lesson number or folder, e.g. 01 or 01_time_of_flight"
+    )
+    p.add_argument(
+        "--lessons",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the lessons folder (default: found from here)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=grading.DEFAULT_TIMEOUT,
+        metavar="S",
+        help="seconds per test (default %(default)g)",
+    )
+    p.add_argument(
+        "--reference",
+        action="store_true",
+        help="grade the kit's reference implementation instead",
+    )
+    p.set_defaults(func=_check)
+
+    g = subparsers.add_parser(
+        "grade",
+        help="grade a class (one folder per student) into grades.csv and results.json",
+        description=(
+            "Grade every student folder of SUBMISSIONS_DIR (a copy of lessons/, or "
+            "just the exercise.py files in NN_topic/ folders) on every lesson; each "
+            "student's code runs in its own process with a time limit per test."
+        ),
+    )
+    g.add_argument("submissions", type=Path, metavar="SUBMISSIONS_DIR")
+    g.add_argument(
+        "--tests",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="instructor-only extra graders, in NN_topic/test_*.py folders",
+    )
+    g.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="students graded at once (default %(default)s)",
+    )
+    g.add_argument(
+        "--lessons",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the lessons folder with the graders (default: found from here)",
+    )
+    g.add_argument(
+        "--lesson",
+        action="append",
+        default=None,
+        metavar="NN",
+        help="grade only this lesson (repeatable)",
+    )
+    g.add_argument(
+        "--timeout",
+        type=float,
+        default=grading.DEFAULT_TIMEOUT,
+        metavar="S",
+        help="seconds per test (default %(default)g)",
+    )
+    g.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="where to write grades.csv and results.json (default: SUBMISSIONS_DIR)",
+    )
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.set_defaults(func=_grade)
+
+
+def _check(args: argparse.Namespace) -> int:
+    records = grading.check(
+        args.lesson, args.lessons, timeout=args.timeout, reference_mode=args.reference
+    )
+    for line in grading.score_lines(records, verbose=True):
+        print(line)
+    return 0 if all(r["passed"] for r in records) else 1
+
+
+def _grade(args: argparse.Namespace) -> int:
+    grades = grading.grade(
+        args.submissions,
+        args.lessons,
+        tests=args.tests,
+        jobs=args.jobs,
+        timeout=args.timeout,
+        only=args.lesson,
+        progress=not args.no_progress,
+    )
+    csv_path, json_path = grades.write(args.out or args.submissions)
+    print(grades.table())
+    print(f"wrote {csv_path} and {json_path}")
+    return 0
