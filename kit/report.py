@@ -401,3 +401,175 @@ def matrix_text(
         ]
         lines.append(f"{r_idx[i]:7d} " + " ".join(cells))
     return "\n".join(lines)
+
+
+# --- a whole run's files -----------------------------------------------------------
+
+#: The files ``kit run`` writes, in the order it writes them.
+OUTPUTS = (
+    "map.npz",
+    "trajectory.csv",
+    "events.csv",
+    "metrics.json",
+    "matrix.txt",
+    "map2d.png",
+    "map3d.png",
+    "truth.png",
+    "timeline.png",
+)
+
+
+def _write_text(path, text: str) -> Path:
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def trajectory_lines(trajectory: np.ndarray, cell: float) -> list[str]:
+    """The trajectory as CSV lines (header first): one row per position.
+
+    Columns ``t_us, t_s, x_m, y_m, heading_rad, scan, x_cells, y_cells``.
+    """
+    lines = ["t_us,t_s,x_m,y_m,heading_rad,scan,x_cells,y_cells"]
+    for t, x, y, h, k in np.asarray(trajectory, dtype=float).reshape(-1, 5):
+        lines.append(
+            f"{int(t)},{t / 1e6:.6f},{x:.6f},{y:.6f},{h:.6f},{int(k) + 1},"
+            f"{x / cell:.4f},{y / cell:.4f}"
+        )
+    return lines
+
+
+def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
+    """Event-log index range ``[i0, i1)`` of one position's scan and move.
+
+    ``position`` indexes the trajectory; by default the first position of
+    the first scan after which the robot turns (else the second position).
+    Returns ``(position, i0, i1)``.
+    """
+    traj = np.asarray(result.trajectory)
+    ev = result.events.arrays()
+    t, kind = ev["t"], ev["kind"]
+    n = len(traj)
+    if n < 2:
+        return 0, 0, len(t)
+    bounds = [int(x) for x in traj[:, 0]]
+    if position is None:
+        position = 1 if n > 2 else 0
+        from kit.sim import TURN
+
+        for i in range(1, n - 1):
+            if traj[i + 1, 4] != traj[i, 4]:
+                continue
+            sel = (t > bounds[i]) & (t <= bounds[i + 1])
+            if np.any(kind[sel] == TURN):
+                position = i
+                break
+    t0 = bounds[position]
+    t1 = bounds[position + 1] if position + 1 < n else int(t[-1])
+    i0 = int(np.searchsorted(t, t0, side="left"))
+    i1 = int(np.searchsorted(t, t1, side="right"))
+    return position, i0, i1
+
+
+def write_outputs(result, out) -> dict[str, Path]:
+    """Write a :class:`kit.sim.RunResult` to the folder ``out``: every file of
+    :data:`OUTPUTS`, each atomically.  Returns name -> path.
+    """
+    import json
+
+    from kit.sim import EVENT_KINDS, HALF_PI
+
+    out = Path(out)
+    sc = result.scenario
+    cell = float(sc.grid.cell)
+    grid = result.grid
+    paths: dict[str, Path] = {}
+
+    def npz(tmp):
+        with open(tmp, "wb") as f:
+            np.savez_compressed(
+                f,
+                p=np.asarray(grid.p),
+                v=np.asarray(grid.v),
+                state=np.asarray(grid.state),
+                classes=np.asarray(result.classes),
+                truth=np.asarray(result.truth),
+                cell=np.asarray(cell),
+            )
+
+    paths["map.npz"] = atomic_write(out / "map.npz", npz)
+    paths["trajectory.csv"] = _write_text(
+        out / "trajectory.csv",
+        "\n".join(trajectory_lines(result.trajectory, cell)) + "\n",
+    )
+    paths["events.csv"] = _write_text(
+        out / "events.csv", "\n".join(result.events.csv_lines()) + "\n"
+    )
+    metrics = dict(result.metrics)
+    paths["metrics.json"] = _write_text(
+        out / "metrics.json", json.dumps(metrics, indent=2, allow_nan=True) + "\n"
+    )
+    start = sc.robot.scans[0].start
+    centre = (int(start[1] // cell), int(start[0] // cell))
+    rs, cs = matrix_window(grid.p.shape, centre)
+    paths["matrix.txt"] = _write_text(
+        out / "matrix.txt",
+        f"# {sc.name}: part of the final map around the first start\n"
+        + matrix_text(np.asarray(grid.v), rs, cs, classes=result.classes)
+        + "\n",
+    )
+    try:
+        segments = np.asarray(sc.world.segments(), dtype=float)
+    except (AttributeError, NotImplementedError):
+        segments = None
+    starts = [s.start for s in sc.robot.scans]
+    cov = metrics.get("coverage")
+    f1 = metrics.get("occupied_f1")
+    scores = (
+        f" - coverage {cov:.2f}, occupied F1 {f1:.2f}"
+        if isinstance(cov, float) and isinstance(f1, float)
+        else ""
+    )
+    paths["map2d.png"] = out / "map2d.png"
+    map2d(
+        result.classes,
+        cell,
+        trajectory=result.trajectory,
+        starts=starts,
+        stop=sc.robot.stop,
+        title=f"{sc.name}: map after {metrics.get('scans')} scan(s){scores}",
+        path=paths["map2d.png"],
+    )
+    paths["map3d.png"] = out / "map3d.png"
+    map3d(np.asarray(grid.v), title=f"{sc.name}: 3D view", path=paths["map3d.png"])
+    paths["truth.png"] = out / "truth.png"
+    truth_figure(
+        result.truth,
+        cell,
+        segments=segments,
+        title=f"{sc.name}: ground truth",
+        path=paths["truth.png"],
+    )
+    position, i0, i1 = timeline_slice(result)
+    ev = result.events.arrays()
+    kinds = [EVENT_KINDS[k] for k in ev["kind"][i0:i1]]
+    a = ev["a"][i0:i1]
+    speed = float(sc.robot.speed)
+    turn_time = float(sc.robot.turn_time)
+    names = np.asarray(kinds)
+    durations = {
+        "move": np.abs(a[names == "move"]) / speed,
+        "turn": turn_time * np.abs(a[names == "turn"]) / HALF_PI,
+    }
+    x, y = result.trajectory[position, 1:3] / cell if len(result.trajectory) else (0, 0)
+    paths["timeline.png"] = out / "timeline.png"
+    timeline(
+        ev["t"][i0:i1],
+        kinds,
+        a,
+        durations={k: v for k, v in durations.items() if len(v)},
+        title=(
+            f"{sc.name}: the scan at position {position} "
+            f"({x:.1f}, {y:.1f}) cells, then the move"
+        ),
+        path=paths["timeline.png"],
+    )
+    return paths

@@ -773,8 +773,9 @@ def run(
         Pace the run with the wall clock: wall seconds per simulated second
         (SimPy's ``RealtimeEnvironment`` factor, ``strict=False``).
     progress : callable, optional
-        Called with a dict (``scan``, ``scans``, ``sim_time_s``, ``readings``)
-        after each position and at the end of each scan.
+        Called with a dict (``scan`` 1-based, ``scans``, ``scan_done``,
+        ``sim_time_s``, ``readings``) after each position and at the end of
+        each scan (``scan_done`` True).
 
     Returns
     -------
@@ -810,12 +811,13 @@ def run(
     scan_metrics: list[dict] = []
     trace = Trace()
 
-    def report(k):
+    def report(k, done=False):
         if progress is not None:
             progress(
                 {
                     "scan": k + 1,
                     "scans": len(plan.scans),
+                    "scan_done": done,
                     "sim_time_s": env.now / US,
                     "readings": len(rig.readings),
                 }
@@ -823,7 +825,7 @@ def run(
 
     def scan_end(k):
         scan_metrics.append(dict(km.evaluate(grid, truth)))
-        report(k)
+        report(k, done=True)
 
     trace.on_scan_end = scan_end
     trace.on_position = report
