@@ -1,0 +1,243 @@
+"""Ground truth and the quality of a map.
+
+:func:`rasterize` turns a world into the true map on the grid: which cells a
+surface crosses (occupied), which lie inside a solid obstacle or outside the
+room, where no sensor can see (excluded), and the rest (free).
+:func:`evaluate` scores an occupancy grid against it.
+
+Grid convention (as :class:`kit.grid.OccupancyGrid`): the origin is the room's
+lower-left corner, cell ``[row, col]`` spans ``[col * cell, (col + 1) * cell]``
+in x and ``[row * cell, (row + 1) * cell]`` in y, row 0 at the bottom.
+
+Truth codes (int8) follow the hysteresis states of :mod:`kit.equations`, so
+that ``grid.state == truth`` compares a map with the truth directly:
+
+==========  =====  ===================================================
+name        code   meaning
+==========  =====  ===================================================
+FREE        -1     free space (``EMPTY``)
+EXCLUDED     0     inside a solid or outside the room: never scored
+OCCUPIED    +1     a surface crosses the cell (``OCCUPIED``)
+==========  =====  ===================================================
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kit.errors import KitError
+
+__all__ = ["FREE", "EXCLUDED", "OCCUPIED", "rasterize", "evaluate", "dilate"]
+
+FREE, EXCLUDED, OCCUPIED = -1, 0, 1
+
+#: Probabilities are clipped to [P_CLIP, 1 - P_CLIP] in the cross-entropy.
+P_CLIP = 1e-6
+
+
+def _crossed(a, b, cols, rows, cell):
+    """``(rows, cols)`` bool: the cells a segment ``a -> b`` passes through.
+
+    The segment is cut at every grid line it crosses; the cell of each piece's
+    midpoint is crossed.  A segment lying on a grid line is moved a hair to its
+    left (its free side), so a wall on a cell border marks the cell on the
+    room's side.
+    """
+    out = np.zeros((rows, cols), dtype=bool)
+    p, q = np.asarray(a, float) / cell, np.asarray(b, float) / cell
+    d = q - p
+    length = math.hypot(*d)
+    if length == 0:
+        return out
+    nudge = 1e-7 * np.array([-d[1], d[0]]) / length
+    p, q = p + nudge, q + nudge
+    cuts = [0.0, 1.0]
+    for axis in (0, 1):
+        if d[axis] != 0:
+            lo, hi = sorted((p[axis], q[axis]))
+            lines = np.arange(math.ceil(lo), math.floor(hi) + 1, dtype=float)
+            cuts.extend((lines - p[axis]) / d[axis])
+    s = np.unique(np.clip(cuts, 0.0, 1.0))
+    mid = 0.5 * (s[:-1] + s[1:])
+    pts = p + mid[:, None] * d
+    c = np.floor(pts[:, 0]).astype(int)
+    r = np.floor(pts[:, 1]).astype(int)
+    ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
+    out[r[ok], c[ok]] = True
+    return out
+
+
+def rasterize(world, cols, rows, cell) -> np.ndarray:
+    """The true map of ``world`` on a grid of ``rows`` x ``cols`` cells.
+
+    A cell is OCCUPIED (+1) when a surface of ``world.segments()`` passes
+    through it; otherwise EXCLUDED (0) when its centre lies inside one of
+    ``world.solids()`` or outside the room (``world.boundary``, when the world
+    has one); otherwise FREE (-1).  Surfaces on a cell border count for the
+    cell on their free (left) side.
+
+    Parameters
+    ----------
+    world : kit.world.World
+    cols, rows : int
+        Grid size in cells.
+    cell : float, m
+        Side of a cell.
+
+    Returns
+    -------
+    truth : (rows, cols) int8 array
+        Row 0 at the bottom (y = 0).
+
+    Examples
+    --------
+    >>> from kit.world import PolygonWorld
+    >>> w = PolygonWorld([[0, 0], [4, 0], [4, 3], [0, 3]])
+    >>> rasterize(w, 4, 3, 1.0)[::-1]          # printed top row first
+    array([[ 1,  1,  1,  1],
+           [ 1, -1, -1,  1],
+           [ 1,  1,  1,  1]], dtype=int8)
+    """
+    cols, rows = int(cols), int(rows)
+    if cols <= 0 or rows <= 0 or not cell > 0:
+        raise KitError(
+            f"rasterize: cols, rows and cell must be > 0, got {cols}, {rows}, {cell}"
+        )
+    from matplotlib.path import Path
+
+    occupied = np.zeros((rows, cols), dtype=bool)
+    for a, b in np.asarray(world.segments(), dtype=float).reshape(-1, 2, 2):
+        occupied |= _crossed(a, b, cols, rows, cell)
+    xc = (np.arange(cols) + 0.5) * cell
+    yc = (np.arange(rows) + 0.5) * cell
+    gx, gy = np.meshgrid(xc, yc)
+    centres = np.column_stack([gx.ravel(), gy.ravel()])
+    excluded = np.zeros(rows * cols, dtype=bool)
+    for poly in world.solids():
+        excluded |= Path(np.asarray(poly, dtype=float)).contains_points(centres)
+    boundary = getattr(world, "boundary", None)
+    if boundary is not None:
+        excluded |= ~Path(np.asarray(boundary, dtype=float)).contains_points(centres)
+    truth = np.full((rows, cols), FREE, dtype=np.int8)
+    truth[excluded.reshape(rows, cols)] = EXCLUDED
+    truth[occupied] = OCCUPIED
+    return truth
+
+
+def dilate(mask) -> np.ndarray:
+    """Cells within one cell (8-neighbourhood, Chebyshev distance 1) of ``mask``.
+
+    Examples
+    --------
+    >>> m = np.zeros((3, 4), dtype=bool); m[0, 0] = True
+    >>> dilate(m).astype(int)
+    array([[1, 1, 0, 0],
+           [1, 1, 0, 0],
+           [0, 0, 0, 0]])
+    """
+    mask = np.asarray(mask, dtype=bool)
+    pad = np.pad(mask, 1)
+    out = np.zeros_like(mask)
+    rows, cols = mask.shape
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            out |= pad[dr : dr + rows, dc : dc + cols]
+    return out
+
+
+def _ratio(num, den) -> float:
+    return float(num) / float(den) if den else float("nan")
+
+
+def evaluate(grid, truth) -> dict[str, float]:
+    """Scores of a map against the truth of :func:`rasterize`.
+
+    Cells scored are the free and occupied cells of the truth
+    (:math:`S = F \\cup O`, EXCLUDED cells never count).  With ``state`` the
+    map's hysteresis state (-1 empty, 0 unknown, +1 occupied), ``p`` its
+    occupancy probability, :math:`K = \\{state \\ne 0\\}` the known cells,
+    :math:`\\hat O = \\{state = +1\\}` the cells it calls occupied and
+    :math:`N(\\cdot)` the one-cell dilation (:func:`dilate`):
+
+    - ``coverage`` :math:`= |K \\cap S| / |S|`
+    - ``free_accuracy`` :math:`= |F \\cap \\{state = -1\\}| / |F \\cap K|`:
+      of the free cells the map knows, the share it calls empty
+    - ``precision`` :math:`= |\\hat O \\cap N(O)| / |\\hat O|`: a cell called
+      occupied is right when a truly occupied cell is within one cell (any
+      cell called occupied counts, excluded ones too)
+    - ``recall`` :math:`= |O \\cap N(\\hat O)| / |O|`
+    - ``f1`` :math:`= 2PR / (P + R)`
+    - ``murphy`` :math:`= \\sum_{c \\in S} |t_c - p_c|`, with :math:`t_c = 1` on
+      occupied and 0 on free cells (Murphy's map score; unknown cells,
+      ``p = 0.5``, cost 0.5 each)
+    - ``cross_entropy`` :math:`= -\\frac{1}{|S|} \\sum_{c \\in S}
+      [t_c \\ln p_c + (1 - t_c) \\ln (1 - p_c)]`, ``p`` clipped to
+      ``[P_CLIP, 1 - P_CLIP]`` (an unknown cell costs ln 2)
+
+    A ratio whose denominator is empty is ``nan``; ``f1`` is 0 when
+    ``precision + recall`` is 0.  The counts ``cells`` (:math:`|S|`),
+    ``free`` and ``occupied`` are included.
+
+    Parameters
+    ----------
+    grid : kit.grid.OccupancyGrid or any object with ``p`` and ``state``
+        ``(rows, cols)`` arrays.
+    truth : (rows, cols) int array
+        From :func:`rasterize`.
+
+    Returns
+    -------
+    scores : dict of str to float
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> truth = np.array([[1, -1, -1, 0]], dtype=np.int8)
+    >>> state = np.array([[1, -1, 0, 1]])
+    >>> p = np.array([[0.9, 0.2, 0.5, 0.9]])
+    >>> s = evaluate(SimpleNamespace(p=p, state=state), truth)
+    >>> # cell 3 is called occupied but lies in an excluded cell two cells
+    >>> # from the truly occupied cell 0: precision 1/2
+    >>> round(s["coverage"], 4), s["precision"], s["recall"], round(s["murphy"], 4)
+    (0.6667, 0.5, 1.0, 0.8)
+    """
+    truth = np.asarray(truth)
+    p = np.asarray(grid.p, dtype=float)
+    state = np.asarray(grid.state)
+    if p.shape != truth.shape or state.shape != truth.shape:
+        raise KitError(
+            f"evaluate: the map is {p.shape} (rows, cols) but the truth is "
+            f"{truth.shape}; rasterize the truth on the map's grid"
+        )
+    free = truth == FREE
+    occ = truth == OCCUPIED
+    scored = free | occ
+    known = state != 0
+    called = state == OCCUPIED
+    n_scored = int(scored.sum())
+    precision = _ratio((called & dilate(occ)).sum(), called.sum())
+    recall = _ratio((occ & dilate(called)).sum(), occ.sum())
+    if math.isnan(precision) or math.isnan(recall):
+        f1 = float("nan")
+    elif precision + recall == 0:
+        f1 = 0.0
+    else:
+        f1 = 2.0 * precision * recall / (precision + recall)
+    target = occ[scored].astype(float)
+    ps = p[scored]
+    pc = np.clip(ps, P_CLIP, 1.0 - P_CLIP)
+    ce = -(target * np.log(pc) + (1.0 - target) * np.log1p(-pc))
+    return {
+        "coverage": _ratio((known & scored).sum(), n_scored),
+        "free_accuracy": _ratio((free & (state == FREE)).sum(), (free & known).sum()),
+        "precision": precision,
+        "recall": recall,
+        "f1": f1,
+        "murphy": float(np.abs(target - ps).sum()),
+        "cross_entropy": float(ce.mean()) if n_scored else float("nan"),
+        "cells": float(n_scored),
+        "free": float(free.sum()),
+        "occupied": float(occ.sum()),
+    }
