@@ -612,22 +612,48 @@ class _Checker:
                 )
 
     def number(
-        self, data, key, path, default, *, integer=False, lo=None, hi=None,
-        lo_open=False, hi_open=False, unit="",
-    ):  # fmt: skip
+        self,
+        data,
+        key,
+        path,
+        default,
+        *,
+        integer=False,
+        lo=None,
+        hi=None,
+        lo_open=False,
+        hi_open=False,
+        unit="",
+    ):
         value = data.get(key, _MISSING)
         if value is _MISSING or (value is None and default is not None):
             return default
         sub = f"{path}.{key}" if path else key
         return self.check_number(
-            value, sub, default, integer=integer, lo=lo, hi=hi,
-            lo_open=lo_open, hi_open=hi_open, unit=unit,
-        )  # fmt: skip
+            value,
+            sub,
+            default,
+            integer=integer,
+            lo=lo,
+            hi=hi,
+            lo_open=lo_open,
+            hi_open=hi_open,
+            unit=unit,
+        )
 
     def check_number(
-        self, value, path, default, *, integer=False, lo=None, hi=None,
-        lo_open=False, hi_open=False, unit="",
-    ):  # fmt: skip
+        self,
+        value,
+        path,
+        default,
+        *,
+        integer=False,
+        lo=None,
+        hi=None,
+        lo_open=False,
+        hi_open=False,
+        unit="",
+    ):
         want = "an integer" if integer else "a number"
         if isinstance(value, bool) or not isinstance(value, int | float):
             hint = ""
@@ -755,9 +781,16 @@ class _Checker:
         if self.problems:
             raise KitError(_summary(self.source, self.messages()))
         return Scenario(
-            name=name, seed=seed, world=world, world_name=world_name, grid=grid,
-            sensor=sensor, model=model, robot=robot, room=room,
-        )  # fmt: skip
+            name=name,
+            seed=seed,
+            world=world,
+            world_name=world_name,
+            grid=grid,
+            sensor=sensor,
+            model=model,
+            robot=robot,
+            room=room,
+        )
 
     def grid(self, data) -> Grid:
         g = self.mapping(data, "grid", "grid")
@@ -809,7 +842,7 @@ class _Checker:
                     hi=90,
                     lo_open=True,
                     unit="deg",
-                )  # fmt: skip
+                )
             )
         return known
 
@@ -841,9 +874,11 @@ class _Checker:
             poly = self.polygon(r["boundary"], "room.boundary")
             if poly is not None:
                 out = (
-                    (poly[:, 0] < 0) | (poly[:, 0] > grid.cols)
-                    | (poly[:, 1] < 0) | (poly[:, 1] > grid.rows)
-                )  # fmt: skip
+                    (poly[:, 0] < 0)
+                    | (poly[:, 0] > grid.cols)
+                    | (poly[:, 1] < 0)
+                    | (poly[:, 1] > grid.rows)
+                )
                 if np.any(out):
                     i = int(np.argmax(out))
                     self.error(
@@ -872,8 +907,9 @@ class _Checker:
             )
             items = []
         for i, spec in enumerate(items):
-            shape = self.obstacle(spec, f"room.obstacles[{i}]", i, material, height,
-                                  materials, boundary)  # fmt: skip
+            shape = self.obstacle(
+                spec, f"room.obstacles[{i}]", i, material, height, materials, boundary
+            )
             if shape is not None:
                 obstacles.append(shape)
         return Room(boundary, material, float(height), obstacles, materials)
@@ -937,8 +973,13 @@ class _Checker:
             return None
         where = _where(poly, boundary)
         mids = (poly + np.roll(poly, -1, axis=0)) / 2
-        crossing = _crossings(poly, np.roll(poly, -1, axis=0), boundary,
-                              np.roll(boundary, -1, axis=0), proper=True)  # fmt: skip
+        crossing = _crossings(
+            poly,
+            np.roll(poly, -1, axis=0),
+            boundary,
+            np.roll(boundary, -1, axis=0),
+            proper=True,
+        )
         if np.any(where < 0):
             k = int(np.argmax(where < 0))
             self.error(
@@ -956,10 +997,12 @@ class _Checker:
         if s is None:
             s = {}
         self.keys(s, tuple(d), "sensor")
-        fov = self.number(s, "fov", "sensor", d["fov"], lo=0, hi=180, lo_open=True,
-                          unit="deg")  # fmt: skip
-        rays = self.number(s, "rays", "sensor", d["rays"], integer=True, lo=1,
-                           hi=MAX_RAYS)  # fmt: skip
+        fov = self.number(
+            s, "fov", "sensor", d["fov"], lo=0, hi=180, lo_open=True, unit="deg"
+        )
+        rays = self.number(
+            s, "rays", "sensor", d["rays"], integer=True, lo=1, hi=MAX_RAYS
+        )
         rmin = self.number(s, "range_min", "sensor", d["range_min"], lo=0, unit="m")
         rmax = self.positive(s, "range_max", "sensor", d["range_max"], "m")
         if rmax <= rmin:
@@ -970,8 +1013,15 @@ class _Checker:
             rmin, rmax = d["range_min"], d["range_max"]
         noise = self.number(s, "noise", "sensor", d["noise"], lo=0, unit="m")
         height = self.positive(s, "height", "sensor", d["height"], "m")
-        temp = self.number(s, "temperature", "sensor", d["temperature"], lo=-273.15,
-                           lo_open=True, unit="degC")  # fmt: skip
+        temp = self.number(
+            s,
+            "temperature",
+            "sensor",
+            d["temperature"],
+            lo=-273.15,
+            lo_open=True,
+            unit="degC",
+        )
         misread = self.number(s, "misread", "sensor", d["misread"], lo=0, hi=1)
         pattern = self.string(s, "pattern", "sensor", d["pattern"], PATTERNS)
         period = self.positive(s, "period", "sensor", d["period"], "s")
@@ -985,12 +1035,20 @@ class _Checker:
         pings = self.number(s, "pings", "sensor", d["pings"], integer=True, lo=1)
         resolution = self.positive(s, "resolution", "sensor", d["resolution"], "m")
         return Sensor(
-            fov=math.radians(fov), rays=rays, range_min=float(rmin),
-            range_max=float(rmax), noise=float(noise), height=float(height),
-            temperature=float(temp), misread=float(misread), pattern=pattern,
-            period=float(period), burst=float(burst), pings=pings,
+            fov=math.radians(fov),
+            rays=rays,
+            range_min=float(rmin),
+            range_max=float(rmax),
+            noise=float(noise),
+            height=float(height),
+            temperature=float(temp),
+            misread=float(misread),
+            pattern=pattern,
+            period=float(period),
+            burst=float(burst),
+            pings=pings,
             resolution=float(resolution),
-        )  # fmt: skip
+        )
 
     def model(self, data, sensor: Sensor) -> dict:
         m = self.mapping(data, "model", "model")
@@ -998,8 +1056,9 @@ class _Checker:
         if m is None:
             m = {}
         self.keys(m, tuple(d), "model")
-        omega = self.number(m, "omega", "model", d["omega"], lo=0, hi=180,
-                            lo_open=True, unit="deg")  # fmt: skip
+        omega = self.number(
+            m, "omega", "model", d["omega"], lo=0, hi=180, lo_open=True, unit="deg"
+        )
         eps = self.positive(m, "eps", "model", d["eps"], "m")
         k = self.number(m, "k", "model", d["k"], lo=0, hi=1, lo_open=True, hi_open=True)
         update = self.string(m, "update", "model", d["update"], UPDATES)
@@ -1045,8 +1104,9 @@ class _Checker:
             )
         speed = self.positive(r, "speed", "robot", d["speed"], "m/s")
         turn_time = self.positive(r, "turn_time", "robot", d["turn_time"], "s")
-        pan_step = self.number(r, "pan_step", "robot", d["pan_step"], lo=0, hi=90,
-                               lo_open=True, unit="deg")  # fmt: skip
+        pan_step = self.number(
+            r, "pan_step", "robot", d["pan_step"], lo=0, hi=90, lo_open=True, unit="deg"
+        )
         if abs(90 / pan_step - round(90 / pan_step)) > 1e-6:
             self.error(
                 "robot.pan_step",
@@ -1054,8 +1114,16 @@ class _Checker:
                 "point right, ahead and left",
             )
         pan_rate = self.positive(r, "pan_rate", "robot", d["pan_rate"], "steps/s")
-        tilt_step = self.number(r, "tilt_step", "robot", d["tilt_step"], lo=0, hi=90,
-                                lo_open=True, unit="deg")  # fmt: skip
+        tilt_step = self.number(
+            r,
+            "tilt_step",
+            "robot",
+            d["tilt_step"],
+            lo=0,
+            hi=90,
+            lo_open=True,
+            unit="deg",
+        )
         tilt_rate = self.positive(r, "tilt_rate", "robot", d["tilt_rate"], "steps/s")
         max_time = self.positive(r, "max_time", "robot", d["max_time"], "s")
         scans = self.scans(r, grid, room)
@@ -1066,13 +1134,18 @@ class _Checker:
                 stop = None
         c = grid.cell
         return Robot(
-            step=step * c, safety=safety * c, speed=float(speed),
-            turn_time=float(turn_time), pan_step=math.radians(pan_step),
-            pan_rate=float(pan_rate), tilt_step=math.radians(tilt_step),
-            tilt_rate=float(tilt_rate), max_time=float(max_time),
+            step=step * c,
+            safety=safety * c,
+            speed=float(speed),
+            turn_time=float(turn_time),
+            pan_step=math.radians(pan_step),
+            pan_rate=float(pan_rate),
+            tilt_step=math.radians(tilt_step),
+            tilt_rate=float(tilt_rate),
+            max_time=float(max_time),
             scans=[Scan((x * c, y * c), h) for (x, y), h in scans],
             stop=None if stop is None else (stop[0] * c, stop[1] * c),
-        )  # fmt: skip
+        )
 
     def scans(self, r, grid, room):
         items = r.get("scans", _MISSING)
@@ -1096,8 +1169,11 @@ class _Checker:
         for i, scan in enumerate(items):
             path = f"robot.scans[{i}]"
             if not isinstance(scan, dict):
-                self.error(path, f"must be a mapping {{start: [x, y], heading: deg}}, "
-                                 f"got {_kind(scan)}")  # fmt: skip
+                self.error(
+                    path,
+                    f"must be a mapping {{start: [x, y], heading: deg}}, "
+                    f"got {_kind(scan)}",
+                )
                 continue
             self.keys(scan, ("start", "heading"), path)
             if "start" not in scan:
