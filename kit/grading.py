@@ -407,7 +407,7 @@ def pytest_addoption(parser):
 def pytest_configure(config):
     config.addinivalue_line("markers", "points(n): points a lesson test is worth")
     try:
-        from hypothesis import HealthCheck, settings
+        from hypothesis import HealthCheck, Phase, settings
     except ImportError:  # pragma: no cover - hypothesis is a dependency
         pass
     else:
@@ -418,6 +418,7 @@ def pytest_configure(config):
             deadline=None,
             max_examples=40,
             suppress_health_check=[HealthCheck.too_slow],
+            phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink],
         )
         settings.load_profile("kit-grading")
     config.stash[_STATE] = _State(timeout=_timeout(config))
