@@ -65,7 +65,7 @@ OMEGA = float(np.radians(30.0))
 
 _FORMAT = 1  # version of the .npz layout written by save()
 _MARGIN = 1e-9  # m, widens bounding boxes against rounding at their edges
-_CHUNK = 20_000  # bounding-box cells handled at once by integrate_many
+_CHUNK = 200_000  # bounding-box cells handled at once by integrate_many
 
 # The model parameters saved with a grid, in the order of the constructor.
 _MODEL = ("omega", "eps", "rmin", "rmax", "k", "update", "no_echo", "t_o", "t_e")
@@ -195,6 +195,7 @@ class OccupancyGrid:
         # Per-cell geometry, computed once: the cells' centres.
         self._xc = (np.arange(self.cols) + 0.5) * self.cell
         self._yc = (np.arange(self.rows) + 0.5) * self.cell
+        self._index = np.arange(self.rows * self.cols).reshape(self.rows, self.cols)
 
     # --- views -------------------------------------------------------------------
 
@@ -310,7 +311,23 @@ class OccupancyGrid:
         >>> int((g.state != 0).sum())
         0
         """
-        self.integrate_many([x], [y], [bearing], [np.nan if r is None else r])
+        x, y, b = _number("x", x), _number("y", y), _number("bearing", bearing)
+        r = math.nan if r is None else float(r)
+        echo = r <= self.rmax  # False for NaN
+        if (echo and not r > self.rmin) or (not echo and self.no_echo == "skip"):
+            return  # rejected (sec. 3-2)
+        # The probably-empty profile's R (eq. 5) and the cone's outer radius.
+        r_pe, r_out = (r, r + self.eps) if echo else (self.rmax + self.eps, self.rmax)
+        c0, c1, r0, r1 = self._box(x, y, b, r_out)
+        if c0 >= c1 or r0 >= r1:
+            return
+        dx = self._xc[c0:c1] - x
+        dy = self._yc[r0:r1] - y
+        d2 = (dy * dy)[:, None] + dx * dx
+        delta = np.sqrt(d2)
+        theta = (np.arctan2(dy[:, None], dx) - b + np.pi) % (2 * np.pi) - np.pi
+        pmo, informed = self._evidence(delta, theta, r_pe, echo)
+        self._update(self._index[r0:r1, c0:c1][informed], pmo)
 
     def integrate_many(self, xs, ys, bearings, rs):
         """Integrate readings in order; the same result as :meth:`integrate` on each.
@@ -336,26 +353,23 @@ class OccupancyGrid:
         >>> bool((g1.p == g2.p).all() and (g1.state == g2.state).all())
         True
         """
-        xs, ys, bs, r_eff, r_out, echo = self._readings(xs, ys, bearings, rs)
+        xs, ys, bs, r_pe, r_out, echo = self._readings(xs, ys, bearings, rs)
         if xs.size == 0:
             return
-        # Bounding boxes of every cone, then the geometry chunk by chunk.
         c0, c1, r0, r1 = self._boxes(xs, ys, bs, r_out)
         n = np.maximum(c1 - c0, 0) * np.maximum(r1 - r0, 0)
-        start = 0
-        while start < xs.size:
-            stop = start + 1
-            total = int(n[start])
-            while stop < xs.size and total + n[stop] <= _CHUNK:
-                total += int(n[stop])
-                stop += 1
-            part = slice(start, stop)
-            flat, pmo, bounds = self._cones(
-                xs[part], ys[part], bs[part], r_eff[part], r_out[part], echo[part],
-                c0[part], c1[part], r0[part], r1[part], n[part],
+        # Chunks of consecutive readings of about _CHUNK bounding-box cells each.
+        cum = np.cumsum(n)
+        cuts = np.searchsorted(cum, np.arange(_CHUNK, cum[-1], _CHUNK), side="right")
+        edges = np.unique(np.r_[0, cuts, xs.size])
+        width = c1 - c0
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            part = slice(a, b)
+            flat, pmo = self._cones(
+                xs[part], ys[part], bs[part], r_pe[part], r_out[part], echo[part],
+                c0[part], r0[part], width[part], n[part],
             )  # fmt: skip
-            self._apply(flat, pmo, bounds)
-            start = stop
+            self._update_many(flat, pmo)
 
     def arc_cells(self, x, y, bearing, r, n=4):
         """The ``n`` cells spread across the cone's arc at range ``r``.
@@ -474,59 +488,69 @@ class OccupancyGrid:
     # --- the work ------------------------------------------------------------
 
     def _readings(self, xs, ys, bearings, rs):
-        """Validate readings; keep those to integrate with their cone's ranges."""
+        """Validate readings; keep those to integrate with their cones' ranges."""
         xs = np.asarray(xs, dtype=float).ravel()
         ys = np.asarray(ys, dtype=float).ravel()
         bs = np.asarray(bearings, dtype=float).ravel()
-        rs = np.asarray(
-            [np.nan if r is None else r for r in np.ravel(np.asarray(rs, dtype=object))]
-            if np.asarray(rs).dtype == object
-            else rs,
-            dtype=float,
-        ).ravel()
+        rs = np.asarray(rs)
+        if rs.dtype == object:
+            rs = np.array([np.nan if r is None else r for r in rs.ravel()])
+        rs = rs.astype(float).ravel()
         if not xs.size == ys.size == bs.size == rs.size:
             raise ValueError(
                 "xs, ys, bearings and rs must have the same length, got "
                 f"{xs.size}, {ys.size}, {bs.size}, {rs.size}"
             )
         for name, a in (("x", xs), ("y", ys), ("bearing", bs)):
-            if not np.all(np.isfinite(a)):
+            if not np.isfinite(a).all():
                 raise ValueError(f"{name} must be finite")
-        echo = rs <= self.rmax  # False for NaN too
+        echo = rs <= self.rmax  # False for NaN
         keep = echo & (rs > self.rmin)
-        # The probably-empty profile's R (eq. 5) and the cone's outer radius.
-        r_eff = np.where(echo, rs, self.rmax + self.eps)
-        r_out = np.where(echo, rs + self.eps, self.rmax)
         if self.no_echo == "clear":
             keep |= ~echo
-        return xs[keep], ys[keep], bs[keep], r_eff[keep], r_out[keep], echo[keep]
+        r_pe = np.where(echo, rs, self.rmax + self.eps)
+        r_out = np.where(echo, rs + self.eps, self.rmax)
+        return xs[keep], ys[keep], bs[keep], r_pe[keep], r_out[keep], echo[keep]
+
+    def _box(self, x, y, b, r_out):
+        """Cells [c0, c1[ x [r0, r1[ whose centres may lie in one cone."""
+        half = self.omega / 2
+        xs = [x, x + r_out * math.cos(b - half), x + r_out * math.cos(b + half)]
+        ys = [y, y + r_out * math.sin(b - half), y + r_out * math.sin(b + half)]
+        for a in (0.0, math.pi / 2, math.pi, -math.pi / 2):
+            # The arc reaches its extreme in direction a if a is inside the beam.
+            if abs((a - b + math.pi) % (2 * math.pi) - math.pi) <= half:
+                xs.append(x + r_out * math.cos(a))
+                ys.append(y + r_out * math.sin(a))
+        # Cells whose centre (i + 1/2) * cell lies in [lo - margin, hi + margin].
+        c0 = min(max(math.ceil((min(xs) - _MARGIN) / self.cell - 0.5), 0), self.cols)
+        c1 = min(max(math.floor((max(xs) + _MARGIN) / self.cell + 0.5), 0), self.cols)
+        r0 = min(max(math.ceil((min(ys) - _MARGIN) / self.cell - 0.5), 0), self.rows)
+        r1 = min(max(math.floor((max(ys) + _MARGIN) / self.cell + 0.5), 0), self.rows)
+        return c0, c1, r0, r1
 
     def _boxes(self, xs, ys, bs, r_out):
-        """Column and row ranges [c0, c1[, [r0, r1[ of each cone's bounding box."""
+        """:meth:`_box` for arrays of readings."""
         half = self.omega / 2
         px = [xs, xs + r_out * np.cos(bs - half), xs + r_out * np.cos(bs + half)]
         py = [ys, ys + r_out * np.sin(bs - half), ys + r_out * np.sin(bs + half)]
-        for a in (0.0, np.pi / 2, np.pi, -np.pi / 2):
-            # The arc reaches its extreme in direction a if a is inside the beam.
-            inside = np.abs((a - bs + np.pi) % (2 * np.pi) - np.pi) <= half
+        for a in (0.0, math.pi / 2, math.pi, -math.pi / 2):
+            inside = np.abs((a - bs + math.pi) % (2 * math.pi) - math.pi) <= half
             px.append(np.where(inside, xs + r_out * math.cos(a), xs))
             py.append(np.where(inside, ys + r_out * math.sin(a), ys))
         lo_x, hi_x = np.min(px, axis=0) - _MARGIN, np.max(px, axis=0) + _MARGIN
         lo_y, hi_y = np.min(py, axis=0) - _MARGIN, np.max(py, axis=0) + _MARGIN
-        # Cells whose centre (i + 1/2) * cell lies in [lo, hi].
         c0 = np.clip(np.ceil(lo_x / self.cell - 0.5), 0, self.cols).astype(np.int64)
-        c1 = np.clip(np.floor(hi_x / self.cell - 0.5) + 1, 0, self.cols).astype(
-            np.int64
-        )
+        c1 = np.clip(np.floor(hi_x / self.cell + 0.5), 0, self.cols).astype(np.int64)
         r0 = np.clip(np.ceil(lo_y / self.cell - 0.5), 0, self.rows).astype(np.int64)
-        r1 = np.clip(np.floor(hi_y / self.cell - 0.5) + 1, 0, self.rows).astype(
-            np.int64
-        )
+        r1 = np.clip(np.floor(hi_y / self.cell + 0.5), 0, self.rows).astype(np.int64)
         return c0, c1, r0, r1
 
-    def _cones(self, xs, ys, bs, r_eff, r_out, echo, c0, c1, r0, r1, n):
-        """Flat indices and p(M|o) of the informed cells of each cone, in order."""
-        width = np.maximum(c1 - c0, 0)
+    def _cones(self, xs, ys, bs, r_pe, r_out, echo, c0, r0, width, n):
+        """Flat cell indices and p(M|o) of the cells of many cones, cone by cone.
+
+        The same arithmetic, element by element, as :meth:`integrate`.
+        """
         which = np.repeat(np.arange(xs.size), n)
         offset = np.arange(which.size) - np.repeat(np.cumsum(n) - n, n)
         w = width[which]
@@ -534,49 +558,68 @@ class OccupancyGrid:
         row = r0[which] + offset // w
         dx = self._xc[col] - xs[which]
         dy = self._yc[row] - ys[which]
-        d2 = dx * dx + dy * dy
+        d2 = dy * dy + dx * dx
         near = (d2 <= (r_out * r_out)[which]) & (d2 >= self.rmin * self.rmin)
         which, col, row = which[near], col[near], row[near]
-        dx, dy = dx[near], dy[near]
         delta = np.sqrt(d2[near])
-        theta = (np.arctan2(dy, dx) - bs[which] + np.pi) % (2 * np.pi) - np.pi
-        pe = eq.p_empty(delta, theta, r_eff[which], self.eps, self.rmin, self.omega)
-        po = eq.p_occupied(delta, theta, r_eff[which], self.eps, self.omega)
-        po = np.where(echo[which], po, 0.0)
-        informed = (pe > 0) | (po > 0)
-        which = which[informed]
-        flat = row[informed] * self.cols + col[informed]
-        pmo = eq.measurement_likelihood(pe[informed], po[informed], self.k)
-        bounds = np.searchsorted(which, np.arange(xs.size + 1))
-        return flat, np.asarray(pmo, dtype=float), bounds
+        theta = (np.arctan2(dy[near], dx[near]) - bs[which] + np.pi) % (
+            2 * np.pi
+        ) - np.pi
+        pmo, informed = self._evidence(delta, theta, r_pe[which], echo[which])
+        return (row * self.cols + col)[informed], pmo
 
-    def _apply(self, flat, pmo, bounds):
-        """Apply each reading's update, in order (a cell appears once per reading)."""
+    def _evidence(self, delta, theta, r_pe, echo):
+        """p(M|o) of the cells with some evidence, and which cells those are.
+
+        Eqs. (4) and (7) are the products of eqs. (5), (6) and (8), (9); the
+        angular profiles (6) and (9) are the same function, computed once.
+        """
+        p_theta = eq.pe_theta(theta, self.omega)  # eqs. (6) and (9)
+        pe = eq.pe_delta(delta, r_pe, self.eps, self.rmin) * p_theta  # eq. (4)
+        po = np.where(echo, eq.po_delta(delta, r_pe, self.eps) * p_theta, 0.0)  # (7)
+        informed = (pe > 0) | (po > 0)
+        pmo = eq.measurement_likelihood(pe[informed], po[informed], self.k)
+        return np.asarray(pmo, dtype=float), informed
+
+    def _update(self, idx, pmo):
+        """Update the distinct cells ``idx`` (flat indices) by one measurement each."""
         p = self.p.reshape(-1)
         state = self.state.reshape(-1)
         if self.update == "paper":
-            for i in range(bounds.size - 1):
-                s, e = bounds[i], bounds[i + 1]
-                if s == e:
-                    continue
-                idx = flat[s:e]
-                p_new = eq.bayes_update(p[idx], pmo[s:e])
-                p[idx] = p_new
-                state[idx] = eq.hysteresis(
-                    state[idx], eq.certainty(p_new), self.t_o, self.t_e
-                )
+            p_new = eq.bayes_update(p[idx], pmo)  # eq. (13)
+            p[idx] = p_new
+            state[idx] = eq.hysteresis(
+                state[idx], eq.certainty(p_new), self.t_o, self.t_e
+            )
         else:
             lo = self.l.reshape(-1)
-            dl = _logit(pmo)
-            for i in range(bounds.size - 1):
-                s, e = bounds[i], bounds[i + 1]
-                if s == e:
-                    continue
-                idx = flat[s:e]
-                l_new = np.clip(lo[idx] + dl[s:e], self.l_min, self.l_max)
-                lo[idx] = l_new
-                p[idx] = 1.0 / (1.0 + np.exp(-l_new))
-                state[idx] = np.where(l_new > 0, eq.OCCUPIED, eq.EMPTY)
+            l_new = np.clip(lo[idx] + _logit(pmo), self.l_min, self.l_max)
+            lo[idx] = l_new
+            p[idx] = 1.0 / (1.0 + np.exp(-l_new))
+            state[idx] = np.where(l_new > 0, eq.OCCUPIED, eq.EMPTY)
+
+    def _update_many(self, flat, pmo):
+        """Apply measurements given cone after cone, in the order they come.
+
+        A cell's k-th measurement only depends on its (k-1)-th, so all the
+        cells' k-th measurements are applied at once, k = 0, 1, ...: the
+        same operations, in the same order for each cell, as one cone at a time.
+        """
+        n = flat.size
+        if n == 0:
+            return
+        order = np.argsort(flat, kind="stable")
+        f = flat[order]
+        first = np.r_[True, f[1:] != f[:-1]]
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n) - np.maximum.accumulate(
+            np.where(first, np.arange(n), 0)
+        )
+        by_rank = np.argsort(rank, kind="stable")
+        bounds = np.r_[0, np.cumsum(np.bincount(rank))]
+        for k in range(bounds.size - 1):
+            sel = by_rank[bounds[k] : bounds[k + 1]]
+            self._update(flat[sel], pmo[sel])
 
 
 def _number(name, value):
