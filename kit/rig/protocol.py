@@ -58,6 +58,9 @@ ERROR_TEXT = {
 
 #: Host commands: name -> number of integer fields after the name (seq included).
 COMMAND_ARITY = {"V?": 0, "C?": 0, "H": 1, "M": 3, "S": 1, "F": 2, "T": 2}
+#: Commands only the emulator knows (firmware answers them ``E,seq,2``):
+#: ``P,seq,x_um,y_um,heading_mdeg``, the operator put the robot there.
+EMULATOR_ARITY = {"P": 4}
 
 _INT = re.compile(r"-?[0-9]{1,10}\Z")
 _HEX = b"0123456789ABCDEFabcdef"
@@ -278,11 +281,12 @@ def parse_message(body: str) -> Message:
     raise ProtocolError(f"unknown reply {body!r}", Err.UNKNOWN_COMMAND)
 
 
-def parse_command(body: str) -> Message:
+def parse_command(body: str, emulator: bool = False) -> Message:
     """Read a host command body (the device's side; used by the emulator).
 
     Raises :class:`ProtocolError` with the code and sequence number the
-    firmware answers with.
+    firmware answers with.  ``emulator=True`` also accepts the emulator's
+    own commands (:data:`EMULATOR_ARITY`).
 
     >>> parse_command("M,3,100,-20")
     Message(kind='M', seq=3, args=(100, -20))
@@ -296,13 +300,16 @@ def parse_command(body: str) -> Message:
     seq = 0
     if len(fields) > 1 and _INT.match(fields[1]):
         seq = int(fields[1]) if 0 < int(fields[1]) <= SEQ_MAX else 0
-    if kind not in COMMAND_ARITY:
+    arity = COMMAND_ARITY.get(kind)
+    if arity is None and emulator:
+        arity = EMULATOR_ARITY.get(kind)
+    if arity is None:
         raise ProtocolError(f"unknown command {kind!r}", Err.UNKNOWN_COMMAND, seq)
-    if len(fields) != COMMAND_ARITY[kind] + 1:
+    if len(fields) != arity + 1:
         raise ProtocolError(
             f"wrong number of fields in {body!r}", Err.BAD_ARGUMENT, seq
         )
-    if COMMAND_ARITY[kind] == 0:
+    if arity == 0:
         return Message(kind, None, ())
     try:
         seq_value = _seq(fields[1])
