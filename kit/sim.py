@@ -479,7 +479,8 @@ class ScanPlan:
     safety : float, m
         Echoes nearer than this make a cone obstructed (NN1's inputs).
     stop : (x, y) or None
-        The run ends when the base comes within ``stop_radius`` of it.
+        The last scan (and the run) ends when the base comes within
+        ``stop_radius`` of it.
     stop_radius : float, m
     max_time : float, s
         Simulated time after which the run ends anyway.
@@ -559,8 +560,9 @@ def controller(
     absent or beyond ``plan.safety``) -> ``choose_direction`` -> move: ahead is
     one step, left/right a 90 deg turn then one step, back a 180 deg turn.
 
-    The safety rule: a cone whose averaged echo is nearer than the safety
-    distance plus one step is obstructed whatever NN1 says, and a move the rig
+    The safety rule: a cone whose averaged echo is within the safety distance
+    is obstructed whatever NN1 says (its arc cells may not be occupied yet),
+    and a move the rig
     refuses (``move`` returns ``False``: the world would be entered) makes that
     direction obstructed; both are counted in ``trace.overrides`` /
     ``trace.blocked``.
@@ -569,7 +571,9 @@ def controller(
     in this scan; then the next start of ``plan.scans`` begins, on the same
     map (``place`` sets the robot down there: the operator's job on a real
     rig).  The run ends after the last scan, when the base reaches
-    ``plan.stop``, or after ``plan.max_time`` simulated seconds.
+    ``plan.stop`` during the last scan (the paper stops its fourth scan of
+    the cluttered room at (71, 16)), or after ``plan.max_time`` simulated
+    seconds.
 
     Only the :class:`kit.rig.Rig` protocol is used, so a serial rig plugs in
     unchanged.
@@ -587,8 +591,10 @@ def controller(
         while True:
             x, y, h = rig.pose()
             trace.trajectory.append((env.now, x, y, h, k))
-            if plan.stop is not None and (
-                math.hypot(x - plan.stop[0], y - plan.stop[1]) <= plan.stop_radius
+            if (
+                plan.stop is not None
+                and k == len(plan.scans) - 1
+                and math.hypot(x - plan.stop[0], y - plan.stop[1]) <= plan.stop_radius
             ):
                 trace.reached_stop = True
                 end = "stop"
@@ -624,7 +630,7 @@ def controller(
             )
             nn_obstructed = _obstructed(nn1, inputs)
             near = tuple(
-                cones[name][1] is not None and cones[name][1] < plan.safety + plan.step
+                cones[name][1] is not None and cones[name][1] <= plan.safety
                 for name in NN1_ORDER
             )
             obstructed = [a or b for a, b in zip(nn_obstructed, near, strict=True)]
@@ -824,7 +830,7 @@ def run(
             )
 
     def scan_end(k):
-        scan_metrics.append(dict(km.evaluate(grid, truth)))
+        scan_metrics.append(_scores(km.evaluate(grid, truth)))
         report(k, done=True)
 
     trace.on_scan_end = scan_end
@@ -847,8 +853,7 @@ def run(
     nn2 = nets.load_nn2()
     classes = _nn2_classes(nn2, grid)
     wall_s = time.perf_counter() - wall0
-    m = dict(km.evaluate(grid, truth))
-    metrics = {k: _plain(v) for k, v in m.items()}
+    metrics = _scores(km.evaluate(grid, truth))
     metrics.update(
         readings=len(rig.readings),
         events=len(rig.log),
@@ -860,8 +865,8 @@ def run(
         blocked_moves=trace.blocked,
         reached_stop=trace.reached_stop,
         timed_out=trace.timed_out,
-        scan_coverage=[_plain(s.get("coverage")) for s in scan_metrics],
-        scan_occupied_f1=[_plain(s.get("occupied_f1")) for s in scan_metrics],
+        scan_coverage=[s["coverage"] for s in scan_metrics],
+        scan_occupied_f1=[s["occupied_f1"] for s in scan_metrics],
         sim_time_s=sim_s,
         wall_time_s=wall_s,
         realtime_factor=(sim_s / wall_s) if wall_s > 0 else math.inf,
@@ -894,6 +899,27 @@ def _nn2_classes(nn2, grid) -> np.ndarray:
     state = np.asarray(getattr(grid, "state", v))
     known = (v != 0) if state is v else (v != 0) | (state != 0)
     return np.where(known, c, 0).astype(np.int8)
+
+
+#: ``kit.metrics.evaluate``'s keys -> ``metrics.json``'s.
+SCORE_KEYS = {
+    "coverage": "coverage",
+    "precision": "occupied_precision",
+    "recall": "occupied_recall",
+    "f1": "occupied_f1",
+    "free_accuracy": "free_accuracy",
+    "murphy": "murphy_score",
+    "cross_entropy": "cross_entropy",
+}
+
+
+def _scores(m: dict) -> dict:
+    """``evaluate``'s scores under ``metrics.json``'s names (plain floats)."""
+    out = {SCORE_KEYS[k]: _plain(m[k]) for k in SCORE_KEYS if k in m}
+    for k, v in m.items():
+        if k not in SCORE_KEYS:
+            out[f"truth_{k}"] = _plain(v)
+    return out
 
 
 def _plain(v):

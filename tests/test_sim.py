@@ -276,15 +276,20 @@ def test_next_scan_starts_at_its_start():
 
 
 def test_the_stop_point_ends_the_run():
-    starts = [(1.1, 1.5, 0.0), (2.0, 1.0, math.pi / 2)]
+    """The stop point ends the last scan (it is passed by the earlier ones)."""
+    starts = [(1.1, 1.5, 0.0), (1.1, 1.5, 0.0)]
     plan = sim.ScanPlan(scans=starts, stop=(2.1, 1.5), stop_radius=0.1, **PLAN)
     env, rig, grid, trace = run_controller(BoxWorld(), plan, starts[0])
     assert trace.reached_stop
-    assert [e for _, e in trace.scan_ends] == ["stop"]
+    assert [e for _, e in trace.scan_ends] == ["repeat", "stop"]
     x, y = trace.trajectory[-1][1:3]
     assert math.hypot(x - 2.1, y - 1.5) <= 0.1
-    # The robot moved straight from the start to the stop: five steps.
-    assert rig.log.count("move") == 5
+    first = [p for p in trace.trajectory if p[4] == 0]
+    assert any(math.hypot(p[1] - 2.1, p[2] - 1.5) <= 0.1 for p in first)
+    # In the last scan the robot moved straight from the start to the stop.
+    names = rig.log.names()
+    last_place = len(names) - 1 - names[::-1].index("place")
+    assert names[last_place:].count("move") == 5
 
 
 def test_max_time_guards_a_robot_that_never_repeats():
