@@ -62,6 +62,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--quiet", action="store_true", help="no progress bar and no summary table"
     )
+    from kit.cli.rig import add_run_arguments  # --rig PORT_OR_URL and its options
+
+    add_run_arguments(p)
     p.set_defaults(func=main)
 
 
@@ -189,7 +192,14 @@ def main(args) -> int:
     progress = _Progress(len(sc.robot.scans), show)
     t0 = time.perf_counter()
     try:
-        result = sim.run(sc, seed=args.seed, realtime=args.realtime, progress=progress)
+        if args.rig is not None:  # the serial rig (kit.cli.rig, hardware/)
+            from kit.cli.rig import run_on_rig
+
+            result = run_on_rig(sc, args, out, progress)
+        else:
+            result = sim.run(
+                sc, seed=args.seed, realtime=args.realtime, progress=progress
+            )
     finally:
         progress.close()
     try:

@@ -13,6 +13,7 @@ left), so a complete log gives the run's map back and a cut one the map so far.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from dataclasses import asdict
@@ -280,12 +281,13 @@ def run_rig(
     scan_metrics: list[dict] = []
     trace = sim.Trace()
 
-    def report(k):
+    def report(k, done=False):
         if progress is not None:
             progress(
                 {
                     "scan": k + 1,
                     "scans": len(plan.scans),
+                    "scan_done": done,
                     "sim_time_s": env.now / 1e6,
                     "readings": len(rig.readings),
                 }
@@ -293,7 +295,7 @@ def run_rig(
 
     def scan_end(k):
         scan_metrics.append(dict(km.evaluate(grid, truth)))
-        report(k)
+        report(k, True)
 
     trace.on_scan_end = scan_end
     trace.on_position = report
@@ -329,6 +331,7 @@ def run_rig(
         scan_occupied_f1=[sim._plain(s.get("occupied_f1")) for s in scan_metrics],
         sim_time_s=env.now / 1e6,
         wall_time_s=wall_s,
+        realtime_factor=(env.now / 1e6 / wall_s) if wall_s > 0 else math.inf,
         seed=int(scenario.seed),
         kit_version=__version__,
         rig={"port": port, **rig.device.to_dict(), **rig.stats},

@@ -1,0 +1,431 @@
+"""``kit rig ports|doctor|emulate`` and ``kit replay``: the lab's serial rig.
+
+- ``kit rig ports`` lists the serial ports (``serial.tools.list_ports``).
+- ``kit rig doctor PORT_OR_URL`` opens the port, checks the firmware's answer
+  and protocol version, homes, pings once and says what is wrong in words.
+- ``kit rig emulate SCENARIO`` plays the firmware on a pseudo-terminal backed
+  by the scenario's world; its first line is ``port: /dev/pts/N``.
+- ``kit replay SESSION.jsonl [--out DIR]`` rebuilds the map (and the figures,
+  when the session's scenario can be read) from a session log.
+
+``kit run SCENARIO --rig PORT_OR_URL`` (options added by
+:func:`add_run_arguments`) drives the serial rig with the usual controller.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from kit.errors import KitError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "rig",
+        help="the lab's serial sonar rig: list ports, check a rig, emulate one",
+        description="The serial sonar rig of hardware/ (see hardware/PROTOCOL.md).",
+    )
+    sub = p.add_subparsers(dest="rig_command", metavar="RIG_COMMAND", required=True)
+
+    ports = sub.add_parser("ports", help="list the serial ports")
+    ports.set_defaults(func=cmd_ports)
+
+    doctor = sub.add_parser(
+        "doctor",
+        help="check a rig: connection, firmware version, one ping",
+        description=(
+            "Open PORT_OR_URL (a port name such as /dev/ttyACM0 or COM3, or a "
+            "pyserial URL such as socket://host:port), wait out the Arduino's "
+            "reset, check the firmware and its protocol version, home, ping once, "
+            "and say what is wrong in words."
+        ),
+    )
+    doctor.add_argument("port", metavar="PORT_OR_URL")
+    _link_arguments(doctor)
+    doctor.set_defaults(func=cmd_doctor)
+
+    emulate = sub.add_parser(
+        "emulate",
+        help="play the rig's firmware on a pseudo-terminal, backed by a scenario",
+        description=(
+            "Open a pseudo-terminal, print 'port: /dev/pts/N' as the first line, "
+            "and answer the rig's protocol there with the firmware's timings, the "
+            "echoes coming from SCENARIO's world at the emulated rig's pose. "
+            "Faults can be injected for teaching and tests. Stop with Ctrl-C."
+        ),
+    )
+    emulate.add_argument("scenario", type=Path, metavar="SCENARIO")
+    emulate.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the echoes (default: scenario's)",
+    )
+    emulate.add_argument(
+        "--fault-seed", type=int, default=0, help="seed of the faults (default 0)"
+    )
+    emulate.add_argument(
+        "--garble",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="probability that a line (either way) has a byte changed",
+    )
+    emulate.add_argument(
+        "--drop",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="probability a line is lost",
+    )
+    emulate.add_argument(
+        "--delay-ms",
+        type=float,
+        default=0.0,
+        metavar="D",
+        help="extra latency of every reply, ms",
+    )
+    emulate.add_argument(
+        "--disconnect-after",
+        type=int,
+        default=None,
+        metavar="N",
+        help="close the port (a pulled cable) after N replies",
+    )
+    emulate.add_argument(
+        "--time-scale",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="multiply the firmware's timings by F (0: answer at once; default 1)",
+    )
+    emulate.add_argument(
+        "--no-base", action="store_true", help="emulate a rig with no drive motors"
+    )
+    emulate.set_defaults(func=cmd_emulate)
+
+    replay = subparsers.add_parser(
+        "replay",
+        help="rebuild the map and figures from a serial rig's session log",
+        description=(
+            "Rebuild the map from SESSION.jsonl (written by 'kit run --rig'), "
+            "complete or cut short, and write map.npz and the figures into DIR."
+        ),
+    )
+    replay.add_argument("session", type=Path, metavar="SESSION.jsonl")
+    replay.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: the session's folder)",
+    )
+    replay.set_defaults(func=cmd_replay)
+
+
+def _link_arguments(p, prefix: str = "") -> None:
+    p.add_argument(
+        f"--{prefix}timeout",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="seconds to wait for a reply beyond the action's duration (default 0.5)",
+    )
+    p.add_argument(
+        f"--{prefix}retries",
+        type=int,
+        default=8,
+        metavar="N",
+        help="times a command is sent again when its reply is lost (default 8)",
+    )
+    p.add_argument(
+        "--handshake",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="seconds to wait for the firmware after the port opens (default 5)",
+    )
+    p.add_argument(
+        "--baud", type=int, default=115200, help="baud rate (default 115200)"
+    )
+
+
+def add_run_arguments(p) -> None:
+    """The options ``kit run`` takes to drive a serial rig."""
+    g = p.add_argument_group("serial rig (hardware/)")
+    g.add_argument(
+        "--rig",
+        default=None,
+        metavar="PORT_OR_URL",
+        help="drive the serial rig at this port or pyserial URL instead of simulating",
+    )
+    g.add_argument(
+        "--session",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="session log of the rig's readings (default: DIR/session.jsonl)",
+    )
+    g.add_argument(
+        "--operator",
+        choices=("prompt", "trust"),
+        default="prompt",
+        help=(
+            "where the rig cannot move itself (no base, a scan's start): prompt the "
+            "operator on the terminal, or trust that the positions of the scenario "
+            "are kept (default: prompt)"
+        ),
+    )
+    _link_arguments(g, prefix="rig-")
+
+
+def run_on_rig(scenario, args, out: Path, progress=None):
+    """``kit run --rig``: the controller on the serial rig; a ``RunResult``."""
+    from kit.rig import serial as krs
+    from kit.rig import session
+
+    operator = krs.prompt_operator if args.operator == "prompt" else krs.trust_operator
+    path = args.session if args.session is not None else Path(out) / "session.jsonl"
+    return session.run_rig(
+        scenario,
+        args.rig,
+        session_path=path,
+        timeout=args.rig_timeout,
+        retries=args.rig_retries,
+        handshake=args.handshake,
+        baudrate=args.baud,
+        operator=operator,
+        progress=progress,
+    )
+
+
+# --- sub-commands -------------------------------------------------------------------
+
+
+def cmd_ports(args) -> int:
+    from serial.tools import list_ports
+
+    ports = sorted(list_ports.comports(), key=lambda p: p.device)
+    if not ports:
+        print("no serial ports found (is the rig plugged in? try 'kit rig emulate')")
+        return 0
+    for p in ports:
+        extra = f"  [{p.hwid}]" if p.hwid and p.hwid != "n/a" else ""
+        print(f"{p.device}  {p.description}{extra}")
+    return 0
+
+
+def cmd_doctor(args) -> int:
+    import simpy
+
+    from kit.rig import serial as krs
+    from kit.sensor import Sensor
+
+    say = print
+    say(f"opening {args.port} at {args.baud} baud ...")
+    try:
+        ser = krs.open_port(args.port, args.baud)
+    except KitError as err:
+        text = str(err)
+        if "ermission" in text:
+            text += (
+                "; on Linux add yourself to the 'dialout' group "
+                "(sudo usermod -aG dialout $USER, then log in again)"
+            )
+        elif "No such file" in text or "could not open" in text:
+            text += "; the port does not exist: check the name with 'kit rig ports'"
+        raise KitError(text) from None
+    say("  port open; waiting for the firmware (an Arduino resets when its port opens)")
+    env = simpy.Environment()
+    sensor = Sensor()
+    try:
+        rig = krs.SerialRig(
+            env,
+            args.port,
+            sensor=sensor,
+            timeout=args.timeout,
+            retries=args.retries,
+            handshake=args.handshake,
+            serial_port=ser,
+            operator=krs.trust_operator,
+        )
+    except KitError as err:
+        raise KitError(
+            f"{err}\n  the connection works, but the rig does not answer as it should"
+        ) from None
+    d = rig.device
+    say(
+        f"  firmware: {d.model} {d.firmware}, protocol {d.major} (the kit speaks 1): OK"
+    )
+    c = d.config
+    say(
+        f"  pan: {c['pan_steps_per_rev']} steps/rev at {c['pan_rate']} steps/s, "
+        f"travel {c['pan_min']}..{c['pan_max']}; tilt: {c['tilt_steps_per_rev']} "
+        f"steps/rev, travel {c['tilt_min']}..{c['tilt_max']}"
+    )
+    say(
+        f"  counter period {c['counter_period_ns']} ns, emission period "
+        f"{c['period_ms']} ms, base {'fitted' if c['base'] else 'none'}"
+    )
+    T_ns = round(sensor.counter_period * 1e9)
+    if abs(c["counter_period_ns"] - T_ns) > 0.01 * T_ns:
+        say(
+            f"  warning: the firmware's counter period ({c['counter_period_ns']} ns) "
+            f"differs from the kit's sensor at {sensor.temperature:g} degC "
+            f"({T_ns} ns): ranges will be off; set the scenario's sensor temperature"
+        )
+    say("  homed: OK")
+    holder = {}
+
+    def one_ping():
+        holder["r"] = yield from rig.ping()
+
+    try:
+        env.run(env.process(one_ping()))
+    finally:
+        rig.close()
+    r = holder["r"]
+    if r.counts is None:
+        say(
+            "  ping: no echo. The link works; point the sensor at a flat wall "
+            "0.3 to 3 m away and check the sensor's TRIG/ECHO wiring (README.md)"
+        )
+        return 1
+    say(f"  ping: N = {r.counts} counts -> {r.range:.2f} m: OK")
+    say("the rig is ready")
+    return 0
+
+
+def cmd_emulate(args) -> int:
+    from kit import scenario as ks
+    from kit.rig import emulator
+
+    sc = ks.load(args.scenario)
+    if args.time_scale < 0:
+        raise KitError(f"--time-scale: must be >= 0, got {args.time_scale}")
+    if args.disconnect_after is not None and args.disconnect_after < 1:
+        raise KitError(f"--disconnect-after: must be >= 1, got {args.disconnect_after}")
+    try:
+        emu = emulator.from_scenario(
+            sc,
+            seed=args.seed,
+            time_scale=args.time_scale,
+            base=not args.no_base,
+            garble=args.garble,
+            drop=args.drop,
+            delay_ms=args.delay_ms,
+            disconnect_after=args.disconnect_after,
+            fault_seed=args.fault_seed,
+        )
+    except ValueError as err:
+        raise KitError(str(err)) from None
+    print(f"port: {emu.port}", flush=True)
+    print(
+        f"kit rig emulate: {sc.name} on {emu.port}; Ctrl-C stops",
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        emu.serve()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.disconnect()
+    print(
+        f"kit rig emulate: {emu.sent} replies, {emu.model.pings} pings, "
+        f"{emu.faults['garbled']} garbled, {emu.faults['dropped']} dropped"
+        + (", disconnected" if emu.disconnect_after is not None else ""),
+        file=sys.stderr,
+        flush=True,
+    )
+    return 0
+
+
+def cmd_replay(args) -> int:
+    import numpy as np
+
+    from kit.rig import session
+
+    rp = session.replay(args.session)
+    out = args.out if args.out is not None else Path(args.session).parent
+    h = rp.header
+    print(
+        f"kit replay: {len(rp.readings)} readings at {len(rp.positions)} positions"
+        + ("" if rp.ended else " (the session was cut short: the map so far)")
+    )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise KitError(f"{out}: cannot write there ({err})") from None
+    sc = None
+    if h.get("scenario"):
+        from kit import scenario as ks
+
+        try:
+            sc = ks.load(h["scenario"])
+        except KitError as err:
+            print(f"kit replay: no figures ({err})", file=sys.stderr)
+    if sc is not None:
+        result = _result_of(sc, rp)
+        from kit import report
+
+        paths = report.write_outputs(result, out)
+        print(f"  files in {out}/: {'  '.join(paths)}")
+        return 0
+    from kit.report import atomic_write, map3d
+
+    grid = rp.grid
+
+    def npz(tmp):
+        with open(tmp, "wb") as f:
+            np.savez_compressed(
+                f,
+                p=np.asarray(grid.p),
+                v=np.asarray(grid.v),
+                state=np.asarray(grid.state),
+            )
+
+    atomic_write(out / "map.npz", npz)
+    map3d(np.asarray(grid.v), title=f"{h.get('name')}: 3D view", path=out / "map3d.png")
+    print(f"  files in {out}/: map.npz  map3d.png")
+    return 0
+
+
+def _result_of(sc, rp):
+    """A ``kit.sim.RunResult`` of a replayed session, for ``kit.report``."""
+    import math
+
+    from kit import metrics as km
+    from kit import nets, sim
+    from kit.rig.session import trajectory_of
+
+    g = sc.grid
+    truth = km.rasterize(sc.world, int(g.cols), int(g.rows), float(g.cell))
+    log = sim.EventLog()
+    for r in rp.readings:
+        log.append(r.t, sim.EMIT, r.pan, r.tilt)
+        if r.range is None:
+            log.append(r.t, sim.SILENCE, math.nan)
+        else:
+            log.append(r.t, sim.ECHO, r.counts, r.range)
+    metrics = {k: sim._plain(v) for k, v in km.evaluate(rp.grid, truth).items()}
+    metrics.update(
+        readings=len(rp.readings),
+        positions=len(rp.positions),
+        scans=1,
+        session_complete=rp.ended,
+        seed=rp.header.get("seed"),
+    )
+    return sim.RunResult(
+        scenario=sc,
+        grid=rp.grid,
+        classes=sim._nn2_classes(nets.load_nn2(), rp.grid),
+        truth=truth,
+        trajectory=trajectory_of(rp.positions, rp.readings),
+        events=log,
+        readings=rp.readings,
+        metrics=metrics,
+        scan_metrics=[],
+        trace=sim.Trace(),
+    )
