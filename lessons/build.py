@@ -21,7 +21,7 @@ import nbformat
 
 HERE = Path(__file__).resolve().parent
 
-SETUP = r"""# Setup (run me first): plots, sliders, and your exercise.py reloaded on each run.
+SETUP = r"""# Setup (run me first): plots, sliders, exercise.py reloaded at each run
 %load_ext autoreload
 %autoreload 2
 import os
@@ -295,7 +295,8 @@ def plot_temperature(temperature=5.0, r=4.0):
     a2.plot([r], [(d_assumed - r) * 100], "ro")
     a2.set_xlabel("true range (m)")
     a2.set_ylabel("error if c = 343 m/s is assumed (cm)")
-    a2.set_title(f"{temperature:.0f} degC, {r:.1f} m: error {(d_assumed - r) * 100:+.1f} cm")
+    err = (d_assumed - r) * 100
+    a2.set_title(f"{temperature:.0f} degC, {r:.1f} m: error {err:+.1f} cm")
     plt.show()
 
 
@@ -389,7 +390,7 @@ evidence: the kit computes $\delta$ and $\theta$ of each cell centre and evaluat
 eqs. (4) and (7) there. Move the sliders: beam width, ε, and range.
 %% code
 def plot_cone(omega_deg=30.0, eps=0.2, r=2.0):
-    cell = 0.19812 / (2 if FAST else 4)   # finer than the paper's cells, to see the shape
+    cell = 0.19812 / (2 if FAST else 4)  # finer than the paper's cells
     xs = np.arange(-1.5, 3.0, cell) + cell / 2
     ys = np.arange(-1.5, 1.5, cell) + cell / 2
     X, Y = np.meshgrid(xs, ys)
