@@ -389,9 +389,16 @@ def _parse(text: str, source: str):
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"{source}:{mark.line + 1}" if mark else source
-        what = err.problem or err.context or "cannot be parsed"
         if "expected a single document" in str(err.context or ""):
-            what = "holds several YAML documents ('---'); a scenario is one"
+            return (
+                None,
+                {},
+                [
+                    f"{where}: holds several YAML documents ('---'); "
+                    "a scenario file is one document"
+                ],
+            )
+        what = err.problem or err.context or "cannot be parsed"
         return None, {}, [f"{where}: YAML syntax error: {what}"]
     except yaml.YAMLError as err:
         return None, {}, [f"{source}: YAML error: {err}"]

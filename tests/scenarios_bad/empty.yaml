@@ -1,0 +1,1 @@
+# What is wrong: the file holds comments only, no scenario.

@@ -1,0 +1,5 @@
+# What is wrong: an empty list of scans.
+name: No scans
+grid: {cols: 20, rows: 15, cell: 0.2}
+robot:
+  scans: []  # <- problem
