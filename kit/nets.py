@@ -456,7 +456,7 @@ class Backprop:
         """
         W1, W2 = self.W_hidden_, self.W_output_
         H, I1 = W1.shape
-        O = W2.shape[0]
+        n_out = W2.shape[0]
         eta_h, eta_o, lam = self.eta_hidden_, self.eta_output_, float(self.lam)
         e0, eg0 = float(self.e0), float(self.eg0)
         alpha, w0 = float(self.alpha), float(self.w0)
@@ -469,18 +469,18 @@ class Backprop:
         a1 = np.ones(H + 1)  # hidden outputs y_i of the output layer, and 1
         h = a1[:H]
         z1 = np.empty(H)
-        y = np.empty(O)
-        e = np.empty(O)
-        d_o = np.empty(O)
+        y = np.empty(n_out)
+        e = np.empty(n_out)
+        d_o = np.empty(n_out)
         d_h = np.empty(H)
-        t_o = np.empty(O)
+        t_o = np.empty(n_out)
         t_h = np.empty(H)
         dW1 = np.zeros_like(W1)  # Delta w(t), the momentum terms
         dW2 = np.zeros_like(W2)
         g1 = np.empty_like(W1)
         g2 = np.empty_like(W2)
         p1 = np.empty((H, I1 - 1))
-        p2 = np.empty((O, H))
+        p2 = np.empty((n_out, H))
         energies = np.empty(n)
         W2h = W2[:, :H]
         W1w, dW1w, dW2h = W1[:, :-1], dW1[:, :-1], dW2[:, :H]
@@ -1189,10 +1189,11 @@ class TrainingReport:
 NN1_RECIPE = {
     "n_draws": 16,  # copies of Table 1 per epoch, each with its own P
     "n_hidden": 12,
-    "alpha": 1e-3,  # weight-elimination strength while pruning
-    "w0": 1.0,
+    "alpha": 3e-3,  # weight-elimination strength while pruning
+    "w0": 3.0,  # weight scale of the penalty
     "threshold": 0.1,  # prune |w| below this
-    "eg0": 1e-3,
+    "eg0": 1e-4,  # EG0 of the penalised training
+    "retrain_eg0": 1e-5,  # EG0 of the retraining after pruning
     "max_epochs": 2000,
 }
 
@@ -1256,7 +1257,7 @@ def train_nn1(seed=0, verbose=0, **recipe):
         f"pruned |w| < {r['threshold']}: {before} -> {net.n_weights} weights, "
         f"12-{net.n_hidden_}-3"
     )
-    net.set_params(alpha=0.0, warm_start=True).fit(X, Y)
+    net.set_params(alpha=0.0, eg0=r["retrain_eg0"], warm_start=True).fit(X, Y)
     stages.append(
         f"retrained: {net.n_iter_} epochs, eta_H {net.eta_hidden_:.3f}, "
         f"eta_O {net.eta_output_:.3f}"

@@ -17,7 +17,7 @@ from kit import __version__
 from kit.errors import KitError
 
 #: Modules of ``kit.cli`` that define sub-commands, in the order ``--help`` lists them.
-COMMANDS: list[str] = ["run", "grade", "scenario", "rig"]
+COMMANDS: list[str] = ["run", "grade", "scenario", "rig", "train"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,91 @@
+"""``kit train nn1|nn2``: train one of the paper's networks and save it.
+
+NN1 is trained with the weight-elimination penalty from 12 hidden neurones,
+pruned and retrained (:func:`kit.nets.train_nn1`); NN2 is trained on its six
+classes (:func:`kit.nets.train_nn2`).  The command prints a progress line per
+block of epochs, then the final architecture, the accuracies and why training
+stopped; it saves the weights (``.npz``) and a PNG of the learning curve next
+to them.  The same seed gives the same weights, bit for bit; the networks
+shipped in ``kit/data/`` are ``kit train nn1 --out kit/data/nn1.npz`` and
+``kit train nn2 --out kit/data/nn2.npz`` with the default seed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from kit.errors import KitError
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "train",
+        help="train NN1 or NN2 and save the weights and the learning curve",
+        description=__doc__.split("\n\n")[1],
+    )
+    p.add_argument("net", choices=("nn1", "nn2"), help="which network to train")
+    p.add_argument(
+        "--seed", type=int, default=0, help="random seed (default 0, as shipped)"
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="weights file to write (default NET.npz here); the PNG goes beside it",
+    )
+    p.add_argument(
+        "--every",
+        type=int,
+        default=100,
+        metavar="N",
+        help="print a progress line every N epochs (default 100)",
+    )
+    p.set_defaults(func=run)
+
+
+def plot_curve(net, report, path):
+    """Save the learning curve (E_G per epoch, log scale) as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 3.5), dpi=100)
+    ax = fig.subplots()
+    ax.semilogy(range(1, len(net.loss_curve_) + 1), net.loss_curve_, lw=1)
+    ax.axhline(net.eg0, color="grey", ls="--", lw=0.8, label=f"EG0 = {net.eg0:g}")
+    i, h, o = report.architecture
+    ax.set(
+        xlabel="epoch",
+        ylabel="global error $E_G$",
+        title=f"{report.name} {i}-{h}-{o}, seed {report.seed}: {report.stop_reason}",
+    )
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    try:
+        fig.savefig(path, metadata={"Software": None})
+    except OSError as err:
+        raise KitError(f"{path}: cannot write the figure ({err.strerror})") from None
+    return path
+
+
+def run(args):
+    from kit import nets
+
+    if args.every < 1:
+        raise KitError(f"--every must be >= 1, got {args.every}")
+    out = args.out if args.out is not None else Path(f"{args.net}.npz")
+    if out.suffix != ".npz":
+        raise KitError(f"--out {out}: the weights file must end in .npz")
+    if not out.parent.is_dir():
+        raise KitError(f"--out {out}: no folder {out.parent}")
+    train = nets.train_nn1 if args.net == "nn1" else nets.train_nn2
+    print(f"training {args.net.upper()} (seed {args.seed})", flush=True)
+    net, report = train(seed=args.seed, verbose=args.every)
+    for line in report.lines():
+        print(line)
+    net.save(out)
+    png = plot_curve(net, report, out.with_suffix(".png"))
+    print(f"wrote {out} and {png}")
+    return 0
