@@ -432,6 +432,462 @@ Check yourself: `kit check 02`.
 """
 
 
+# --- 04 ------------------------------------------------------------------------------
+
+LESSONS["04_bayes_update"] = r"""
+%% md
+# Lesson 04 - The Bayesian update
+
+One reading says little; the map is built by **combining** readings. Each cell keeps
+its occupancy probability $p_o$ (0.5 at the start, sec. 7) and every measurement $M$
+that reaches it updates it by Bayes' rule (sec. 6):
+
+$$p(o|M) = \frac{p(M|o)\,p_o}{p(M|o)\,p_o + p(M|E)\,p_E} \quad (13)
+\qquad p(M|E) = 1 - p(M|o), \quad p_E = 1 - p_o .$$
+
+$p(M|o)$ is "the probability of the measurement while the cell is occupied". The
+paper says only that it "is obtained using the sensor model".
+
+> **Paper note (from the sensor model to p(M|o)).** The kit's reading links it to
+> the profiles of lesson 02 at the cell: $p(M|o) = \tfrac12 + \tfrac{k}{2}
+> (P_O - P_E)$ with a confidence $0 < k < 1$ in the model (0.9 by default). On the
+> arc $P_O = 1$ gives $\tfrac12 + \tfrac k2 = 0.95$, deep in the empty region
+> $0.05$, and where the beam says nothing, $0.5$: no change. With $k < 1$ no single
+> reading can drive a cell to 0 or 1, where eq. (13) would lock it for ever.
+
+**Exercise 4.1** - implement `measurement_likelihood` and `bayes_update` in
+`exercise.py`.
+%% code
+from exercise import bayes_update, measurement_likelihood
+
+OMEGA, EPS, RMIN = np.radians(30.0), 0.2, 0.00945
+%% md
+## One reading along the beam's axis
+
+Along the axis ($\theta = 0$) of a reading at $R = 2$ m: the profiles of lesson 02
+(the kit's), your $p(M|o)$, and a fresh cell after your update. Move $k$.
+%% code
+def plot_axis(k=0.9):
+    delta = np.linspace(0, 2.6, 600)
+    pe = eq.p_empty(delta, 0.0, 2.0, EPS, RMIN, OMEGA)
+    po = eq.p_occupied(delta, 0.0, 2.0, EPS, OMEGA)
+    pmo = measurement_likelihood(pe, po, k)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(delta, pe, ":", label="$P_E$")
+    ax.plot(delta, po, ":", label="$P_O$")
+    ax.plot(delta, pmo, lw=2, label="p(M|o)")
+    ax.plot(delta, bayes_update(0.5, pmo), "--", label="p after one update from 0.5")
+    ax.set_xlabel(r"$\delta$ (m)")
+    ax.set_title(f"k = {k:.2f}")
+    ax.legend()
+    plt.show()
+
+
+sliders(plot_axis, k=(0.05, 0.99, 0.01, 0.9))
+%% md
+## Repeated evidence
+
+The same evidence again and again: a cell on the arc of every reading climbs towards
+1 but never reaches it; a weaker likelihood climbs more slowly. The last reading of
+each curve is a contradicting one (a misreading): see how little it costs a cell
+that has seen many readings, and how much one that has seen few.
+%% code
+n = 12
+fig, ax = plt.subplots(figsize=(7, 3.5))
+for m in (0.95, 0.75, 0.6):
+    p, path = 0.5, [0.5]
+    for i in range(n):
+        p = bayes_update(p, m if i < n - 1 else 1 - m)
+        path.append(float(p))
+    ax.plot(range(n + 1), path, "o-", label=f"p(M|o) = {m}, then {1 - m:.2f}")
+ax.set_xlabel("readings")
+ax.set_ylabel("p(o|M)")
+ax.legend()
+plt.show()
+%% md
+## Averaging two readings
+
+The rig reads each cone twice and the two ranges are averaged (sec. 3-3: "the
+different sonar readings obtained at the same position are averaged"). Is that the
+same as updating the cell twice? No: averaging moves the *arc* to the mean range
+and counts the evidence once; two updates keep both arcs and count it twice.
+%% code
+r1, r2 = 1.95, 2.07
+delta = np.linspace(1.4, 2.5, 500)
+
+
+def pmo_of(r):
+    return measurement_likelihood(eq.p_empty(delta, 0.0, r, EPS, RMIN, OMEGA),
+                                  eq.p_occupied(delta, 0.0, r, EPS, OMEGA))
+
+
+averaged = bayes_update(0.5, pmo_of((r1 + r2) / 2))
+twice = bayes_update(bayes_update(0.5, pmo_of(r1)), pmo_of(r2))
+fig, ax = plt.subplots(figsize=(7, 3.5))
+ax.plot(delta, averaged, label=f"one update at the mean {(r1 + r2) / 2:.2f} m")
+ax.plot(delta, twice, label=f"two updates, {r1} m then {r2} m")
+ax.set_xlabel(r"$\delta$ along the axis (m)")
+ax.set_ylabel("p")
+ax.legend()
+plt.show()
+%% md
+## A wall seen from several places
+
+Now on a grid of the paper's cells: the robot reads a wall 2 m ahead from positions
+along a line. Each cell's $\delta, \theta$ feed the kit's profiles, then **your**
+$p(M|o)$ and **your** update. The map is shown as the certainty value $v = 2p - 1$.
+%% code
+from kit.grid import OccupancyGrid
+
+cell, cols, rows = 0.19812, 16, 12
+xc = (np.arange(cols) + 0.5) * cell
+yc = (np.arange(rows) + 0.5) * cell
+X, Y = np.meshgrid(xc, yc)
+wall_x = 2.5
+readings = [(0.3, y, 0.0, wall_x - 0.3) for y in np.linspace(0.4, 2.0, 3 if FAST else 9)]
+p = np.full((rows, cols), 0.5)
+kit_grid = OccupancyGrid(cols, rows, cell, eps=EPS)
+for x, y, bearing, r in readings:
+    d = np.hypot(X - x, Y - y)
+    t = np.arctan2(Y - y, X - x) - bearing
+    pmo = measurement_likelihood(eq.p_empty(d, t, r, EPS, RMIN, OMEGA),
+                                 eq.p_occupied(d, t, r, EPS, OMEGA))
+    p = bayes_update(p, pmo)
+    kit_grid.integrate(x, y, bearing, r)
+fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+for ax, grid_p, name in ((axes[0], p, "your update"), (axes[1], kit_grid.p, "kit.grid")):
+    im = ax.imshow(2 * grid_p - 1, origin="lower", cmap="RdBu_r", vmin=-1, vmax=1,
+                   extent=(0, cols * cell, 0, rows * cell))
+    ax.axvline(wall_x, c="k", lw=3)
+    ax.plot([x for x, *_ in readings], [y for _, y, *_ in readings], "k^")
+    ax.set_title(name)
+fig.colorbar(im, ax=axes, label="v = 2p - 1")
+plt.show()
+print("largest difference from kit.grid:", float(np.abs(p - kit_grid.p).max()))
+%% md
+Where the cones overlap, the evidence adds up; the wall's cells turn red, the space
+before it blue, and the cells no beam reached stay at 0, unknown. Check yourself:
+`kit check 04`.
+"""
+
+# --- 05 ------------------------------------------------------------------------------
+
+LESSONS["05_hysteresis"] = r"""
+%% md
+# Lesson 05 - The hysteresis comparator
+
+After a Bayes update a cell's certainty value $v = 2p - 1$ says *how* occupied it is.
+The map must also say *whether* it is. The obvious rule, occupied when $v > 0$,
+flickers: "because of misreading, it can occur that the content becomes suddenly
+positive" (sec. 6). The paper adds a **hysteresis comparator** (Fig 12) with two
+thresholds, $T_O = 0.25$ (occupancy) and $T_E = 0.1$ (emptiness):
+
+- a cell that is not occupied becomes **occupied** when $v > T_O$;
+- an occupied cell stays occupied until $v < T_E$, then becomes **empty**.
+
+Between $T_E$ and $T_O$ a cell keeps the state it had: a reading has to be
+convincing to change it.
+
+> **Paper note (what the thresholds act on).** The paper's text reads "a cell
+> remains empty while its certainty value $P_E < T_O$, otherwise it becomes occupied
+> and remains in this state until $P_E > T_E$", mixing the emptiness probability
+> $P_E$ with the certainty value, and the two inequalities with Fig 12. The kit
+> reads both thresholds on the certainty value $v$, as Fig 12 draws them: up
+> through $T_O$, down through $T_E$. A cell never updated stays **unknown**.
+
+**Exercise 5.1** - implement `hysteresis` in `exercise.py`.
+%% code
+from exercise import EMPTY, OCCUPIED, hysteresis
+%% md
+## The loop of Fig 12
+
+Sweep $v$ up from -1 to 1 and back down, and follow your comparator's state. Move
+the thresholds (keep $T_E \le T_O$).
+%% code
+def plot_loop(t_o=0.25, t_e=0.1):
+    t_e = min(t_e, t_o)
+    up = np.linspace(-1, 1, 201)
+    v = np.concatenate([up, up[::-1]])
+    state, states = 0, []
+    for vi in v:
+        state = hysteresis(state, vi, t_o, t_e)
+        states.append(int(state))
+    states = np.array(states)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(v[:201], states[:201] + 0.03, "r-", lw=2, label="v rising")
+    ax.plot(v[201:], states[201:] - 0.03, "b-", lw=2, label="v falling")
+    ax.axvline(t_o, c="r", ls=":")
+    ax.axvline(t_e, c="b", ls=":")
+    ax.set_yticks([EMPTY, OCCUPIED], ["empty", "occupied"])
+    ax.set_xlabel("certainty value v")
+    ax.set_title(f"T_O = {t_o:.2f}, T_E = {t_e:.2f}")
+    ax.legend()
+    plt.show()
+
+
+sliders(plot_loop, t_o=(-0.5, 0.9, 0.05, 0.25), t_e=(-0.5, 0.9, 0.05, 0.1))
+%% md
+## Misreadings on a wall cell
+
+A wall cell seen at a grazing angle: some readings find the wall (the cell is on the
+arc, $p(M|o) = 0.75$), others miss it because the sound glanced off (the cell lies
+in the empty region of a longer reading, $p(M|o) = 0.3$). With a drop-out rate $q$,
+compare three rules on the **same** readings:
+
+- the plain sign, occupied when $v > 0$;
+- Bayes with your hysteresis (the paper);
+- log-odds with clamping, the rule of today's mapping libraries (OctoMap): the log-odds
+  $l = \ln \frac{p}{1-p}$ adds $\ln \frac{p(M|o)}{1-p(M|o)}$ at each reading, clamped
+  to $[\ln \frac{0.12}{0.88}, \ln \frac{0.97}{0.03}]$, occupied when $p > 1/2$.
+  Clamping keeps a cell able to change its mind quickly.
+%% code
+def logit(p):
+    return np.log(p / (1 - p))
+
+
+def plot_misreadings(q=0.35, t_o=0.25, t_e=0.1):
+    t_e = min(t_e, t_o)
+    rng = np.random.default_rng(12)
+    n = 40 if FAST else 120
+    pmo = np.where(rng.random(n) < q, 0.3, 0.75)
+    p, s, l = 0.5, 0, 0.0
+    vs, hyst, sign, lo = [], [], [], []
+    for m in pmo:
+        p = float(eq.bayes_update(p, m))
+        v = 2 * p - 1
+        s = int(hysteresis(s, v, t_o, t_e))
+        l = float(np.clip(l + logit(m), logit(0.12), logit(0.97)))
+        vs.append(v)
+        hyst.append(s)
+        sign.append(1 if v > 0 else -1)
+        lo.append(1 if l > 0 else -1)
+    flips = {name: int(np.sum(np.diff(x) != 0))
+             for name, x in (("sign", sign), ("hysteresis", hyst), ("log-odds", lo))}
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+    a1.plot(vs, "k.-", lw=0.8)
+    a1.axhline(t_o, c="r", ls=":")
+    a1.axhline(t_e, c="b", ls=":")
+    a1.set_ylabel("v (Bayes)")
+    a2.step(range(n), np.array(sign) + 0.1, label=f"v > 0: {flips['sign']} changes")
+    a2.step(range(n), hyst, label=f"hysteresis: {flips['hysteresis']} changes")
+    a2.step(range(n), np.array(lo) - 0.1, label=f"log-odds: {flips['log-odds']} changes")
+    a2.set_yticks([-1, 1], ["empty", "occupied"])
+    a2.set_xlabel("reading")
+    a2.legend(fontsize=8, loc="lower right")
+    a1.set_title(f"drop-out rate q = {q:.2f}")
+    plt.show()
+
+
+sliders(plot_misreadings, q=(0.0, 0.7, 0.05, 0.35), t_o=(-0.5, 0.9, 0.05, 0.25),
+        t_e=(-0.5, 0.9, 0.05, 0.1))
+%% md
+## The same readings, two maps
+
+Now a whole room: the tiny room of the kit (lesson 03 builds such worlds), read from
+a few places with 15 % misreadings (a random range in place of the true one), fused
+by `kit.grid` with the paper's rule and with log-odds clamping.
+%% code
+from pathlib import Path
+
+from kit import scenario
+from kit.grid import OccupancyGrid
+
+tiny = scenario.load(Path("..").resolve().parent / "scenarios" / "tiny_room.yaml")
+g = tiny.grid
+rng = np.random.default_rng(3)
+maps = {rule: OccupancyGrid(g.cols, g.rows, g.cell, **{**tiny.model, "update": rule})
+        for rule in ("paper", "logodds")}
+places = [(0.9, 0.9), (0.9, 2.1), (2.0, 2.5), (3.5, 0.5)]
+bearings = np.radians(np.arange(0, 360, 30 if FAST else 10))
+for x, y in places:
+    for b in bearings:
+        for _ in range(2 if FAST else 4):
+            r = tiny.world.echo(x, y, b, rng=rng)
+            if rng.random() < 0.15:
+                r = rng.uniform(0.1, 4.0)
+            for grid in maps.values():
+                grid.integrate(x, y, b, r)
+fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+for ax, (rule, grid) in zip(axes, maps.items()):
+    ax.imshow(grid.state, origin="lower", cmap="RdBu_r", vmin=-1, vmax=1,
+              extent=(0, g.cols * g.cell, 0, g.rows * g.cell))
+    for seg in tiny.world.segments():
+        ax.plot(seg[:, 0], seg[:, 1], "k-", lw=1)
+    ax.plot(*np.array(places).T, "k^")
+    ax.set_title(f"update = {rule!r}: red occupied, blue empty")
+plt.show()
+%% md
+Check yourself: `kit check 05`.
+"""
+
+# --- 06 ------------------------------------------------------------------------------
+
+LESSONS["06_backprop_nn2"] = r"""
+%% md
+# Lesson 06 - Back-propagation and NN2
+
+Both of the paper's networks are small feed-forward nets of logistic neurones,
+$y = 1 / (1 + e^{-z})$, trained by **back-propagation with momentum** (sec. 5-1):
+
+$$\Delta w_{ji}(t+1) = \eta\,\delta_j(t)\,y_i(t) + \lambda\,\Delta w_{ji}(t) \quad (10)
+\qquad w_{ji}(t+1) = w_{ji}(t) + \Delta w_{ji}(t+1) \quad (11)$$
+
+with the momentum $\lambda = 0.8$, $\delta_j$ the local gradient of neurone $j$ and
+$y_i$ its inputs. Training is stochastic, pattern by pattern:
+
+1. compute the error energy $E(n) = \frac12 \sum_j (y_j - d_j)^2$ (12); if
+   $E(n) < E_0$, go to the next pattern;
+2. otherwise adjust the weights by (10) and (11);
+3. after each epoch, stop when the global error $E_G = \frac1N \sum_n E(n) < E_{G0}$.
+
+The learning rate of a neurone follows $\eta = K / I$ with $K = 2$ and $I$ its number
+of inputs, so that both layers learn "at almost the same rate".
+
+**NN2** builds the map: one input (a cell's certainty value $v$), nine hidden
+neurones, six outputs, one per class of Table 3: highly, fairly, weakly empty on
+$[-1, -0.6[$, $[-0.6, -0.3[$, $[-0.3, 0[$ and weakly, fairly, highly occupied on
+$]0, 0.3]$, $]0.3, 0.6]$, $]0.6, 1]$.
+
+**Exercise 6.1** - implement `learning_rate`, `error_energy`, `global_error`,
+`momentum_step`, `apply_step` and `classify` in `exercise.py`.
+%% code
+from exercise import (
+    apply_step,
+    classify,
+    error_energy,
+    global_error,
+    learning_rate,
+    momentum_step,
+)
+from kit import nets
+%% md
+## The learning rates
+
+> **Paper note (η = K/I).** With $K = 2$ the rule gives NN1 (12 inputs, 4 hidden
+> neurones after pruning) $\eta_H = 2/12 = 0.166$ and $\eta_O = 2/4 = 0.50$, the
+> paper's numbers, so the pruned NN1 is 12-4-3. NN2's stated $\eta_H = 0.22$,
+> $\eta_O = 0.33$ do not follow the rule (it would give 2/1 and 2/9); the kit keeps
+> the paper's numbers as NN2's defaults and says so.
+%% code
+for net, layer, inputs, paper in (("NN1", "hidden", 12, 0.166), ("NN1", "output", 4, 0.50),
+                                  ("NN2", "hidden", 1, 0.22), ("NN2", "output", 9, 0.33)):
+    print(f"{net} {layer:6s}: I = {inputs:2d}, K/I = {learning_rate(inputs):.3f}, "
+          f"the paper: {paper}")
+%% md
+## Table 3 and the 39 boundary patterns
+
+Your `classify` draws the staircase of Table 3. The paper checks NN2's generalisation
+on "39 patterns other than shown to NN2 ... from the classes boundaries"; it does not
+list them.
+
+> **Paper note (the 39 patterns).** The kit's: the four bounds that belong to a class
+> (-0.6, -0.3, 0.3, 0.6), then seven values within 0.05 of each of the five inner
+> bounds, 4 + 35 = 39 (`kit.nets.boundary_patterns`).
+%% code
+v = np.linspace(-1, 1, 2001)
+vb, cb = nets.boundary_patterns()
+fig, ax = plt.subplots(figsize=(7, 3.5))
+ax.step(v, classify(v), where="post", label="your classify(v)")
+ax.plot(vb, classify(vb), "rx", label="the 39 boundary patterns")
+ax.set_xlabel("certainty value v")
+ax.set_ylabel("class")
+ax.set_yticks(range(-3, 4))
+ax.legend()
+plt.show()
+%% md
+## NN2 trained by hand, with your functions
+
+Below, a 1-9-6 network trained by the paper's algorithm, every step of which is one
+of your functions: the error energy (12), the momentum step (10), the weight update
+(11) and the global error of step 3. Each layer's weights carry a bias column (a
+weight from a constant input 1). The local gradients of logistic neurones are
+$\delta_j = (d_j - y_j)\,y_j (1 - y_j)$ at the output and
+$\delta_h = y_h (1 - y_h) \sum_j w_{jh} \delta_j$ in the hidden layer.
+%% code
+def sigmoid(z):
+    return 0.5 + 0.5 * np.tanh(0.5 * z)
+
+
+rng = np.random.default_rng(0)
+v_train, c_train = nets.nn2_training_set(15 if FAST else 50, rng=0)
+CLASSES = np.array(nets.NN2_CLASSES)
+D = (c_train[:, None] == CLASSES).astype(float)        # one-hot targets (Table 3)
+W1 = rng.uniform(-0.5, 0.5, (9, 2))                    # 9 hidden: 1 input + bias
+W2 = rng.uniform(-0.5, 0.5, (6, 10))                   # 6 outputs: 9 hidden + bias
+dW1, dW2 = np.zeros_like(W1), np.zeros_like(W2)
+eta_h, eta_o, lam, E0, EG0 = 0.22, 0.33, 0.8, 1e-4, 1e-3
+curve = []
+for epoch in range(20 if FAST else 400):
+    energies = []
+    for n in rng.permutation(len(v_train)):
+        x = np.array([v_train[n], 1.0])
+        h = sigmoid(W1 @ x)
+        hb = np.append(h, 1.0)
+        y = sigmoid(W2 @ hb)
+        E = error_energy(y, D[n])
+        energies.append(E)
+        if E < E0:
+            continue                                      # step 1
+        delta_o = (D[n] - y) * y * (1 - y)
+        delta_h = h * (1 - h) * (W2[:, :9].T @ delta_o)
+        dW2 = momentum_step(dW2, eta_o, delta_o, hb, lam)   # step 2: eq. (10)
+        W2 = apply_step(W2, dW2)                            # eq. (11)
+        dW1 = momentum_step(dW1, eta_h, delta_h, x, lam)
+        W1 = apply_step(W1, dW1)
+    curve.append(global_error(energies))                   # step 3
+    if curve[-1] < EG0:
+        break
+
+
+def predict(v):
+    v = np.atleast_1d(v)
+    h = sigmoid(np.c_[v, np.ones_like(v)] @ W1.T)
+    y = sigmoid(np.c_[h, np.ones(len(v))] @ W2.T)
+    return CLASSES[np.argmax(y, axis=1)], y
+
+
+print(f"{len(curve)} epochs, E_G = {curve[-1]:.4f}; "
+      f"boundary patterns right: {np.mean(predict(vb)[0] == cb):.0%}")
+%% code
+fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.5))
+a1.semilogy(curve)
+a1.set_xlabel("epoch")
+a1.set_ylabel("global error $E_G$")
+a2.step(v, classify(v), where="post", c="grey", label="Table 3")
+a2.plot(v, predict(v)[0], ".", ms=2, label="your trained NN2")
+a2.set_xlabel("v")
+a2.set_title("the learned class bounds")
+a2.legend()
+plt.show()
+%% md
+## The kit's NN2
+
+`kit.nets.NN2` is the same network with the scikit-learn contract (`fit`,
+`predict`, `predict_proba`). Below it is trained on the same set (briefly in fast
+mode); move $v$ to watch its six output neurones decide.
+%% code
+kit_nn2 = nets.NN2(max_epochs=20 if FAST else 2000, random_state=0).fit(v_train, c_train)
+print(f"kit NN2 {kit_nn2.architecture}: {kit_nn2.n_iter_} epochs, "
+      f"boundary patterns right: {kit_nn2.score(vb, cb):.0%}")
+
+
+def plot_outputs(v=0.3):
+    out = kit_nn2.decision_function([v])[0]
+    fig, ax = plt.subplots(figsize=(6, 3))
+    ax.bar([str(c) for c in CLASSES], out, color=plt.cm.RdBu_r(np.linspace(0.1, 0.9, 6)))
+    ax.set_ylim(0, 1)
+    ax.set_title(f"v = {v:+.2f}: Table 3 says {int(classify(v)):+d}, "
+                 f"NN2 says {int(kit_nn2.predict([v])[0]):+d}")
+    ax.set_xlabel("output neurone (class)")
+    plt.show()
+
+
+sliders(plot_outputs, v=(-1.0, 1.0, 0.01, 0.3))
+%% md
+Check yourself: `kit check 06`.
+"""
+
+
 def build(names: list[str] | None = None, check: bool = False) -> list[Path]:
     """Write (or, with ``check``, compare) the notebooks; return those that differ."""
     stale = []
