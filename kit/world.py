@@ -336,7 +336,7 @@ def _cast(x, y, dx, dy, ax, ay, ex, ey, mask=None, z=None, front=False, every=Fa
     wy = ay - y
     denom = np.multiply.outer(dx, ey)
     denom -= np.multiply.outer(dy, ex)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         inv = 1.0 / denom
         t = (wx * ey - wy * ex) * inv
         s = np.multiply.outer(dy, wx)
