@@ -99,18 +99,27 @@ class RigModel:
         self.speed = float(_param(robot, "speed", 0.2))
         self.turn_time = float(_param(robot, "turn_time", 1.0))
         spr = (round(2 * math.pi / self.pan_step), round(2 * math.pi / self.tilt_step))
+        # The timings the host is told are the emulated ones (scaled), so its
+        # timeouts fit; a scale of 0 answers at once.
+        fast = 2_000_000_000  # within the firmware's int32 fields
+
+        def rate(r):
+            return fast if self.scale == 0 else min(fast, int(round(r / self.scale)))
+
         self.config = (
             spr[0],
             spr[1],
-            int(round(self.rate[0])),
-            int(round(self.rate[1])),
+            rate(self.rate[0]),
+            rate(self.rate[1]),
             0,
             spr[0] // 2,
             -(spr[1] // 8),
             spr[1] // 8,
             int(self.base),
             int(round(sensor.counter_period * 1e9)),
-            int(round(sensor.period * 1000)),
+            int(round(sensor.period * 1000 * self.scale)),
+            rate(self.speed * 1e6) if self.base else 0,
+            rate(math.degrees(HALF_PI) * 1000 / self.turn_time) if self.base else 0,
         )
         try:
             self.segments = np.asarray(world.segments(), dtype=float).reshape(-1, 2, 2)

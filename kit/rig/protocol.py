@@ -250,8 +250,8 @@ def parse_message(body: str) -> Message:
                 raise ValueError("want V,model,major,firmware")
             return Message("V", None, (fields[1], _int(fields[2], "major"), fields[3]))
         if kind == "C":
-            if len(fields) != 12:
-                raise ValueError("want 11 configuration fields")
+            if len(fields) != len(CONFIG_FIELDS) + 1:
+                raise ValueError(f"want {len(CONFIG_FIELDS)} configuration fields")
             return Message(
                 "C", None, tuple(_int(f, "configuration") for f in fields[1:])
             )
@@ -375,7 +375,10 @@ def reply_error(seq: int, code: Err) -> bytes:
     return frame(f"E,{seq},{int(code)}", "\r\n")
 
 
-#: Names of the configuration fields of a ``C`` reply, in order.
+#: Names of the configuration fields of a ``C`` reply, in order: steps per
+#: revolution, rates (steps/s), travel (steps) of pan and tilt, base fitted
+#: (0/1), the counter period T of eq. (1) (ns), the emission-reception period
+#: (ms), the base's speed (micrometres/s) and turn rate (millidegrees/s).
 CONFIG_FIELDS = (
     "pan_steps_per_rev",
     "tilt_steps_per_rev",
@@ -388,4 +391,6 @@ CONFIG_FIELDS = (
     "base",
     "counter_period_ns",
     "period_ms",
+    "base_speed",
+    "turn_rate",
 )

@@ -455,7 +455,8 @@ class SerialRig:
         ny = round(y + distance * math.sin(h), 9)
         um = int(round(distance * 1e6))
         if self.has_base:
-            msg = self._command("F", f"F,{{seq}},{um}", abs(distance) / self._speed * 2)
+            speed = self.device.config["base_speed"] or self._speed * 1e6
+            msg = self._command("F", f"F,{{seq}},{um}", abs(um) / speed)
             moved = msg.args[0]
             ok = moved == um
             if not ok and moved:
@@ -481,7 +482,8 @@ class SerialRig:
         mdeg = int(round(math.degrees(angle) * 1000))
         h = snap_heading(self._h + angle)
         if self.has_base:
-            duration = self._turn_time * abs(angle) / HALF_PI * 2
+            rate = self.device.config["turn_rate"] or 90000 / self._turn_time
+            duration = abs(mdeg) / rate
             msg = self._command("T", f"T,{{seq}},{mdeg}", duration)
             if msg.args[0] != mdeg:
                 h = snap_heading(self._h + math.radians(msg.args[0] / 1000))

@@ -49,11 +49,11 @@ void rig_hello(RigState *s) {
 
 static void send_config(RigState *s) {
   const RigConfig *c = s->cfg;
-  int32_t v[11] = {c->steps_per_rev[0], c->steps_per_rev[1], c->rate[0], c->rate[1],
+  int32_t v[13] = {c->steps_per_rev[0], c->steps_per_rev[1], c->rate[0], c->rate[1],
                    c->min[0], c->max[0], c->min[1], c->max[1], c->base,
-                   (int32_t)c->counter_ns, c->period_ms};
+                   (int32_t)c->counter_ns, c->period_ms, c->base_speed, c->turn_rate};
   char out[PROTO_REPLY_CAP];
-  send(s, out, proto_reply_ints(out, 'C', v, 11));
+  send(s, out, proto_reply_ints(out, 'C', v, 13));
 }
 
 static void execute(RigState *s, const ProtoCommand *cmd) {

@@ -21,6 +21,8 @@ struct RigConfig {
   uint8_t home_switches;     // 1 when each axis has a home switch at step 0
   uint32_t counter_ns;       // counter period T of eq. (1), ns
   uint16_t period_ms;        // emission-reception period
+  int32_t base_speed;        // micrometres per second (0 without a base)
+  int32_t turn_rate;         // millidegrees per second (0 without a base)
 };
 
 struct RigHardware {
