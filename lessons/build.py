@@ -544,7 +544,8 @@ xc = (np.arange(cols) + 0.5) * cell
 yc = (np.arange(rows) + 0.5) * cell
 X, Y = np.meshgrid(xc, yc)
 wall_x = 2.5
-readings = [(0.3, y, 0.0, wall_x - 0.3) for y in np.linspace(0.4, 2.0, 3 if FAST else 9)]
+ys = np.linspace(0.4, 2.0, 3 if FAST else 9)
+readings = [(0.3, y, 0.0, wall_x - 0.3) for y in ys]
 p = np.full((rows, cols), 0.5)
 kit_grid = OccupancyGrid(cols, rows, cell, eps=EPS)
 for x, y, bearing, r in readings:
@@ -555,7 +556,7 @@ for x, y, bearing, r in readings:
     p = bayes_update(p, pmo)
     kit_grid.integrate(x, y, bearing, r)
 fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-for ax, grid_p, name in ((axes[0], p, "your update"), (axes[1], kit_grid.p, "kit.grid")):
+for ax, grid_p, name in zip(axes, (p, kit_grid.p), ("your update", "kit.grid")):
     im = ax.imshow(2 * grid_p - 1, origin="lower", cmap="RdBu_r", vmin=-1, vmax=1,
                    extent=(0, cols * cell, 0, rows * cell))
     ax.axvline(wall_x, c="k", lw=3)
@@ -670,7 +671,8 @@ def plot_misreadings(q=0.35, t_o=0.25, t_e=0.1):
     a1.set_ylabel("v (Bayes)")
     a2.step(range(n), np.array(sign) + 0.1, label=f"v > 0: {flips['sign']} changes")
     a2.step(range(n), hyst, label=f"hysteresis: {flips['hysteresis']} changes")
-    a2.step(range(n), np.array(lo) - 0.1, label=f"log-odds: {flips['log-odds']} changes")
+    a2.step(range(n), np.array(lo) - 0.1,
+            label=f"log-odds: {flips['log-odds']} changes")
     a2.set_yticks([-1, 1], ["empty", "occupied"])
     a2.set_xlabel("reading")
     a2.legend(fontsize=8, loc="lower right")
@@ -769,8 +771,9 @@ from kit import nets
 > $\eta_O = 0.33$ do not follow the rule (it would give 2/1 and 2/9); the kit keeps
 > the paper's numbers as NN2's defaults and says so.
 %% code
-for net, layer, inputs, paper in (("NN1", "hidden", 12, 0.166), ("NN1", "output", 4, 0.50),
-                                  ("NN2", "hidden", 1, 0.22), ("NN2", "output", 9, 0.33)):
+layers = (("NN1", "hidden", 12, 0.166), ("NN1", "output", 4, 0.50),
+          ("NN2", "hidden", 1, 0.22), ("NN2", "output", 9, 0.33))
+for net, layer, inputs, paper in layers:
     print(f"{net} {layer:6s}: I = {inputs:2d}, K/I = {learning_rate(inputs):.3f}, "
           f"the paper: {paper}")
 %% md
@@ -866,7 +869,8 @@ plt.show()
 `predict`, `predict_proba`). Below it is trained on the same set (briefly in fast
 mode); move $v$ to watch its six output neurones decide.
 %% code
-kit_nn2 = nets.NN2(max_epochs=20 if FAST else 2000, random_state=0).fit(v_train, c_train)
+kit_nn2 = nets.NN2(max_epochs=20 if FAST else 2000, random_state=0)
+kit_nn2.fit(v_train, c_train)
 print(f"kit NN2 {kit_nn2.architecture}: {kit_nn2.n_iter_} epochs, "
       f"boundary patterns right: {kit_nn2.score(vb, cb):.0%}")
 
@@ -874,7 +878,8 @@ print(f"kit NN2 {kit_nn2.architecture}: {kit_nn2.n_iter_} epochs, "
 def plot_outputs(v=0.3):
     out = kit_nn2.decision_function([v])[0]
     fig, ax = plt.subplots(figsize=(6, 3))
-    ax.bar([str(c) for c in CLASSES], out, color=plt.cm.RdBu_r(np.linspace(0.1, 0.9, 6)))
+    colours = plt.cm.RdBu_r(np.linspace(0.1, 0.9, 6))
+    ax.bar([str(c) for c in CLASSES], out, color=colours)
     ax.set_ylim(0, 1)
     ax.set_title(f"v = {v:+.2f}: Table 3 says {int(classify(v)):+d}, "
                  f"NN2 says {int(kit_nn2.predict([v])[0]):+d}")
