@@ -40,10 +40,10 @@ P_CLIP = 1e-6
 def _crossed(a, b, cols, rows, cell):
     """``(rows, cols)`` bool: the cells a segment ``a -> b`` passes through.
 
-    The segment is cut at every grid line it crosses; the cell of each piece's
-    midpoint is crossed.  A segment lying on a grid line is moved a hair to its
-    left (its free side), so a wall on a cell border marks the cell on the
-    room's side.
+    The segment is cut at every grid line it crosses (once where it passes
+    through a grid vertex); the cell of each piece's midpoint is crossed.  A
+    piece lying on a grid line is moved a hair to the segment's left (its free
+    side), so a wall on a cell border marks the cell on the room's side.
     """
     out = np.zeros((rows, cols), dtype=bool)
     p, q = np.asarray(a, float) / cell, np.asarray(b, float) / cell
@@ -51,17 +51,18 @@ def _crossed(a, b, cols, rows, cell):
     length = math.hypot(*d)
     if length == 0:
         return out
-    nudge = 1e-7 * np.array([-d[1], d[0]]) / length
-    p, q = p + nudge, q + nudge
     cuts = [0.0, 1.0]
     for axis in (0, 1):
         if d[axis] != 0:
             lo, hi = sorted((p[axis], q[axis]))
             lines = np.arange(math.ceil(lo), math.floor(hi) + 1, dtype=float)
             cuts.extend((lines - p[axis]) / d[axis])
-    s = np.unique(np.clip(cuts, 0.0, 1.0))
+    s = np.sort(np.clip(cuts, 0.0, 1.0))
+    s = s[np.concatenate([[True], np.diff(s) > 1e-12])]  # a vertex: one cut
     mid = 0.5 * (s[:-1] + s[1:])
-    pts = p + mid[:, None] * d
+    # A piece on a grid line goes to the cell on the segment's left.
+    nudge = 1e-9 * np.array([-d[1], d[0]]) / length
+    pts = p + mid[:, None] * d + nudge
     c = np.floor(pts[:, 0]).astype(int)
     r = np.floor(pts[:, 1]).astype(int)
     ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
