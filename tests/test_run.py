@@ -1,0 +1,223 @@
+"""``kit run`` and :func:`kit.sim.run` end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kit import report, sim
+from kit import scenario as ks
+from kit.cli import main
+from kit.cli.run import MARKER
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ROOT / "scenarios" / "tiny_room.yaml"
+
+METRIC_KEYS = {
+    "coverage",
+    "occupied_precision",
+    "occupied_recall",
+    "occupied_f1",
+    "free_accuracy",
+    "murphy_score",
+    "cross_entropy",
+    "readings",
+    "events",
+    "scans",
+    "sim_time_s",
+    "wall_time_s",
+    "realtime_factor",
+    "seed",
+    "kit_version",
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny")
+    status = main(["run", str(TINY), "--out", str(out), "--quiet"])
+    return status, out
+
+
+def test_kit_run_writes_every_file(tiny_run):
+    status, out = tiny_run
+    assert status == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(report.OUTPUTS)
+    with np.load(out / "map.npz") as m:
+        assert {"p", "v", "state", "classes"} <= set(m.files)
+        assert m["p"].shape == (15, 20)
+        assert np.array_equal(m["v"], 2 * m["p"] - 1)
+        assert set(np.unique(m["classes"])) <= {-3, -2, -1, 0, 1, 2, 3}
+        # NN2 labels the known cells; the unknown ones stay 0.
+        assert np.all((m["classes"] == 0) == (m["state"] == 0))
+    for png in ("map2d.png", "map3d.png", "truth.png", "timeline.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_metrics_json(tiny_run):
+    _, out = tiny_run
+    m = json.loads((out / "metrics.json").read_text())
+    assert METRIC_KEYS <= set(m)
+    assert 0 <= m["coverage"] <= 1 and 0 <= m["occupied_f1"] <= 1
+    assert m["seed"] == ks.load(TINY).seed
+    assert m["scans"] == 1 and m["readings"] > 0
+    assert m["realtime_factor"] == pytest.approx(m["sim_time_s"] / m["wall_time_s"])
+    events = (out / "events.csv").read_text().splitlines()
+    assert len(events) == m["events"] + 1
+    assert m["readings"] == sum(1 for ln in events if ",emit," in ln)
+
+
+def test_trajectory_and_events_csv(tiny_run):
+    _, out = tiny_run
+    traj = (out / "trajectory.csv").read_text().splitlines()
+    assert traj[0].split(",")[:5] == ["t_us", "t_s", "x_m", "y_m", "heading_rad"]
+    first = traj[1].split(",")
+    start = ks.load(TINY).robot.scans[0].start
+    assert (float(first[2]), float(first[3])) == pytest.approx(start)
+    t = [int(ln.split(",")[0]) for ln in traj[1:]]
+    assert t == sorted(t)
+    kinds = {
+        ln.split(",")[2] for ln in (out / "events.csv").read_text().splitlines()[1:]
+    }
+    assert {"emit", "burst", "echo", "pan", "move", "turn"} <= kinds
+
+
+def test_matrix_txt(tiny_run):
+    _, out = tiny_run
+    text = (out / "matrix.txt").read_text().splitlines()
+    with np.load(out / "map.npz") as m:
+        v = m["v"]
+    header = [ln for ln in text if ln.startswith("row\\col")][0]
+    cols = [int(c) for c in header.split()[1:]]
+    row_lines = [ln for ln in text if ln[:7].strip().isdigit()]
+    r = int(row_lines[0].split()[0])
+    values = row_lines[0].split()[1:]
+    for c, s in zip(cols, values, strict=True):
+        if s == ".":
+            assert v[r, c] == 0
+        else:
+            assert float(s) == pytest.approx(v[r, c], abs=0.005)
+
+
+def test_rerun_replaces_and_reports_a_killed_run(tiny_run, tmp_path, capsys):
+    out = tmp_path / "again"
+    out.mkdir()
+    (out / "map2d.png").write_text("stale")
+    (out / ".map.npz.x1.tmp").write_text("half-written")
+    (out / MARKER).write_text(json.dumps({"pid": 1, "started": "earlier"}))
+    assert main(["run", str(TINY), "--out", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "did not finish" in err and "earlier" in err
+    assert not (out / MARKER).exists()
+    assert sorted(p.name for p in out.iterdir()) == sorted(report.OUTPUTS)
+    assert (out / "map2d.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_default_out_is_runs_stem(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(TINY), "--quiet"]) == 0
+    assert (tmp_path / "runs" / "tiny_room" / "metrics.json").exists()
+
+
+def test_summary_table(tmp_path, capsys):
+    assert main(["run", str(TINY), "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "occupied_f1" in out and "coverage" in out and str(tmp_path / "o") in out
+
+
+def test_bad_scenario_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("grid: {cols: -3}\n")
+    assert main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.yaml" in err and "Traceback" not in err
+    assert main(["run", str(tmp_path / "missing.yaml")]) == 2
+
+
+def test_unwritable_out_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["run", str(TINY), "--out", str(blocker / "sub"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert str(blocker / "sub") in err and "Traceback" not in err
+
+
+def test_bad_realtime_exits_2(tmp_path, capsys):
+    assert main(["run", str(TINY), "--out", str(tmp_path), "--realtime", "0"]) == 2
+    assert "--realtime" in capsys.readouterr().err
+
+
+def test_same_seed_same_map_bit_for_bit():
+    a = sim.run(TINY)
+    b = sim.run(TINY)
+    c = sim.run(TINY, seed=12345)
+    assert np.array_equal(a.grid.p, b.grid.p)
+    assert np.array_equal(a.grid.state, b.grid.state)
+    assert np.array_equal(a.classes, b.classes)
+    assert np.array_equal(a.trajectory, b.trajectory)
+    ea, eb = a.events.arrays(), b.events.arrays()
+    assert all(np.array_equal(ea[k], eb[k], equal_nan=True) for k in ea)
+    assert [r.range for r in a.readings] == [r.range for r in b.readings]
+    # Another seed draws other noise.
+    assert [r.range for r in a.readings] != [r.range for r in c.readings]
+
+
+def test_run_result_for_notebooks():
+    seen = []
+    r = sim.run(ks.load(TINY), progress=seen.append)
+    assert r.trajectory.shape[1] == 5 and len(r.trajectory) > 3
+    assert r.metrics["events"] == len(r.events)
+    assert r.metrics["readings"] == len(r.readings)
+    assert seen and seen[-1]["scan_done"] and seen[-1]["scan"] == 1
+    assert seen[-1]["readings"] == len(r.readings)
+    assert r.classes.shape == r.grid.p.shape
+    # Each position reads three cones, sensor.pings pings each.
+    n_pos = r.metrics["positions"]
+    assert len(r.readings) == 3 * r.scenario.sensor.pings * n_pos
+
+
+def test_robot_never_enters_the_world():
+    """The base stays clear of every surface (the safety rule)."""
+    r = sim.run(TINY)
+    segs = np.asarray(r.scenario.world.segments())
+    cell = r.scenario.grid.cell
+    for _, x, y, _, _ in r.trajectory:
+        assert sim._path_clear(segs, (x, y), (x, y), 0.5 * cell - 1e-9)
+
+
+def _paper_run(name):
+    return sim.run(ks.load(ROOT / "scenarios" / f"{name}.yaml"))
+
+
+@pytest.mark.slow
+def test_divided_room_meets_its_targets():
+    m = _paper_run("divided_room").metrics
+    assert m["scans"] == 1 and m["scan_ends"] == ["repeat"]
+    assert m["occupied_f1"] >= 0.8
+    assert m["coverage"] >= 0.8
+
+
+@pytest.mark.slow
+def test_cluttered_room_meets_its_targets():
+    r = _paper_run("cluttered_room")
+    m = r.metrics
+    assert m["scans"] == 4
+    assert m["scan_ends"][-1] in ("stop", "repeat")
+    cov = m["scan_coverage"]
+    assert cov[-1] > cov[0]
+    assert m["occupied_f1"] >= 0.7
+    if m["reached_stop"]:
+        x, y = r.trajectory[-1, 1:3]
+        sx, sy = r.scenario.robot.stop
+        assert math.hypot(x - sx, y - sy) <= 0.5 * r.scenario.grid.cell
+
+
+def test_kit_run_is_registered():
+    from kit.cli import COMMANDS
+
+    assert "run" in COMMANDS
