@@ -125,6 +125,8 @@ class GradeTimeout(BaseException):
 def _short(x) -> str:
     """A short description of a value for a hint (never a whole array)."""
     if isinstance(x, np.ndarray) and x.ndim > 0:
+        if x.size <= 4 and x.dtype.kind in "biuf":
+            return np.array2string(x, precision=4, separator=", ")
         return f"an array of shape {x.shape}"
     if isinstance(x, (list, tuple)) and len(x) > 4:
         return f"a {type(x).__name__} of {len(x)} items"
@@ -424,6 +426,14 @@ def pytest_configure(config):
     config.stash[_STATE] = _State(timeout=_timeout(config))
 
 
+def _grading_profile() -> None:
+    try:
+        from hypothesis import settings
+    except ImportError:  # pragma: no cover - hypothesis is a dependency
+        return
+    settings.load_profile("kit-grading")
+
+
 @dataclass
 class _State:
     timeout: float
@@ -463,6 +473,8 @@ def _write(config, record: dict) -> None:
 
 
 def pytest_collection_finish(session):
+    # Again after collection: a conftest met on the way may have loaded its own.
+    _grading_profile()
     for item in session.items:
         _write(
             session.config,
