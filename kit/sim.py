@@ -342,6 +342,10 @@ class SimRig:
         self._period = ticks(s.period)
         self._burst_t = ticks(s.burst)
         self._listen = ticks(2.0 * s.range_max / s.c)
+        # The counter's constants (eqs. 1-3), computed once per rig.
+        self._c = float(s.c)
+        self._T = float(s.counter_period)
+        self._n_max = int(s.counts(s.range_max))
         try:
             segs = world.segments()
             self._segments = np.asarray(segs, dtype=float).reshape(-1, 2, 2)
@@ -366,6 +370,26 @@ class SimRig:
         yield self.env.timeout(self._burst_t)
         self.log.append(self.env.now, BURST, self.sensor.burst)
 
+    def counter(self, r: float) -> tuple[int, float, float]:
+        """The counter for a true range ``r`` m: ``(N, d, TOF)``.
+
+        TOF = 2r/c; N = floor(TOF / T) with T = 2x/c the counter's period
+        (eq. 1); d = c T N / 2 (eqs. 2-3).  The same numbers as
+        :meth:`kit.sensor.Sensor.counts` and :meth:`~kit.sensor.Sensor.range_of`,
+        with the constants computed once.  Achour et al., eqs. (1)-(3).
+
+        Examples
+        --------
+        >>> import simpy
+        >>> rig = SimRig(simpy.Environment(), world=None)
+        >>> n, d, tof = rig.counter(2.5)
+        >>> n, round(d, 4), round(tof * 1e3, 3)
+        (250, 2.5, 14.568)
+        """
+        tof = 2.0 * r / self._c
+        n = int(math.floor(tof / self._T * (1 + 1e-12)))
+        return n, self._c * (n * self._T) / 2.0, tof
+
     def _emission(self) -> Generator[simpy.Event, object, Reading]:
         """Process: one emission and its echo, with the counter's N (eqs. 1-3).
 
@@ -387,9 +411,8 @@ class SimRig:
         n = None
         d = None
         if r is not None and s.range_min <= r <= s.range_max:
-            yield env.timeout(ticks(2.0 * r / s.c))
-            n = int(s.counts(r))
-            d = float(s.range_of(n))
+            n, d, tof = self.counter(r)
+            yield env.timeout(ticks(tof))
             if not s.range_min <= d <= s.range_max:
                 n = d = None
             else:
@@ -397,7 +420,7 @@ class SimRig:
         else:
             yield env.timeout(self._listen)
         if d is None:
-            self.log.append(env.now, SILENCE, int(s.counts(s.range_max)))
+            self.log.append(env.now, SILENCE, self._n_max)
         reading = Reading(t0, x, y, h, pan, tilt, n, d)
         self.readings.append(reading)
         return reading

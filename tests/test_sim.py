@@ -360,3 +360,13 @@ def test_event_log_csv():
     lines = rig.log.csv_lines()
     assert lines[0] == "t_us,t_s,event,a,b"
     assert [ln.split(",")[2] for ln in lines[1:]] == ["emit", "burst", "echo"]
+
+
+def test_counter_matches_the_sensor_bit_for_bit():
+    _, rig = make_rig()
+    s = rig.sensor
+    for r in np.random.default_rng(0).uniform(s.range_min, s.range_max, 500):
+        n, d, tof = rig.counter(float(r))
+        assert n == s.counts(float(r))
+        assert d == s.range_of(n)
+        assert tof == 2 * float(r) / s.c
