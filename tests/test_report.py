@@ -1,0 +1,106 @@
+"""The paper's figures, drawn from synthetic arrays."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from kit import report
+
+
+def synthetic_map():
+    rng = np.random.default_rng(7)
+    classes = rng.integers(-3, 4, size=(9, 14))
+    classes[0, :3] = 0
+    return classes
+
+
+def test_map2d_draws_one_symbol_per_known_cell(tmp_path):
+    classes = synthetic_map()
+    traj = np.array([[0, 0.3, 0.3, 0, 0], [1, 0.5, 0.3, 0, 0], [2, 0.5, 0.9, 0, 1]])
+    path = tmp_path / "m.png"
+    fig = report.map2d(
+        classes, 0.2, trajectory=traj, starts=[(0.3, 0.3)], stop=(1, 1), path=path
+    )
+    ax = fig.axes[0]
+    counts = [len(c.get_offsets()) for c in ax.collections]
+    assert sum(counts) == int((classes != 0).sum())
+    assert sorted(counts) == sorted(
+        int((classes == k).sum()) for k in report.SYMBOLS if (classes == k).any()
+    )
+    # One solid line per scan, in cells.
+    lines = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+    assert len(lines) == 2
+    assert np.allclose(lines[0].get_xydata(), [[1.5, 1.5], [2.5, 1.5]])
+    assert path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_unknown_cells_are_white():
+    classes = np.zeros((4, 5), dtype=int)
+    fig = report.map2d(classes, 0.2)
+    assert len(fig.axes[0].collections) == 0
+
+
+def test_map3d_surface_is_v(tmp_path):
+    v = np.zeros((6, 8))
+    v[2, 3], v[4, 5] = 0.9, -0.7
+    fig = report.map3d(v, path=tmp_path / "m3.png")
+    ax = fig.axes[0]
+    assert ax.name == "3d"
+    assert ax.get_zlim() == (-1.0, 1.0)
+    assert (tmp_path / "m3.png").stat().st_size > 1000
+
+
+def test_matrix_text_values_and_orientation():
+    v = np.arange(20, dtype=float).reshape(4, 5) / 20 - 0.5
+    v[1, 2] = 0.0
+    text = report.matrix_text(v, slice(1, 3), slice(1, 4))
+    lines = text.splitlines()
+    assert lines[1].split()[1:] == ["1", "2", "3"]
+    # The top row printed first: row 2, then row 1.
+    assert lines[2].split()[0] == "2" and lines[3].split()[0] == "1"
+    assert [float(x) for x in lines[2].split()[1:]] == pytest.approx(v[2, 1:4])
+    assert lines[3].split()[2] == "."
+
+
+def test_matrix_window_is_clipped():
+    rows, cols = report.matrix_window((45, 75), (44, 74), size=(12, 16))
+    assert (rows.start, rows.stop, cols.start, cols.stop) == (33, 45, 59, 75)
+
+
+def test_timeline_rows(tmp_path):
+    t = np.array([0, 1500, 17000, 100000, 105000, 110000, 1_110_000])
+    kinds = ["emit", "burst", "echo", "pan", "pan", "turn", "move"]
+    fig = report.timeline(
+        t, kinds, durations={"move": [1.0], "turn": [1.0]}, path=tmp_path / "t.png"
+    )
+    ax = fig.axes[0]
+    labels = [lab.get_text() for lab in ax.get_yticklabels()]
+    assert labels[::-1] == list(report.TIMELINE_ROWS)
+    assert ax.get_xlim()[1] >= 1.11
+    assert (tmp_path / "t.png").exists()
+
+
+def test_atomic_write_leaves_no_partial_file(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+
+    def fail(tmp):
+        with open(tmp, "w") as f:
+            f.write("half")
+        raise RuntimeError("killed")
+
+    with pytest.raises(RuntimeError):
+        report.atomic_write(target, fail)
+    assert target.read_text() == "old"
+    assert sorted(os.listdir(tmp_path)) == ["out.txt"]
+
+
+def test_atomic_write_respects_umask(tmp_path):
+    target = tmp_path / "f.txt"
+    report.atomic_write(target, lambda tmp: open(tmp, "w").write("x"))
+    old = os.umask(0o022)
+    os.umask(old)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~old
