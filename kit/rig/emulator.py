@@ -314,7 +314,10 @@ class Emulator:
             now = time.monotonic()
             due = min((q[0] for q in queue), default=now + 0.05)
             wait = max(0.0, min(due - now, 0.05))
-            ready, _, _ = select.select([self.master], [], [], wait)
+            try:
+                ready, _, _ = select.select([self.master], [], [], wait)
+            except (OSError, ValueError):  # the port was closed under us
+                return
             if ready:
                 try:
                     data = os.read(self.master, 4096)
@@ -374,7 +377,7 @@ class Emulator:
     def stop(self) -> None:
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            self._thread.join(timeout=10.0)
         self.disconnect()
 
     def __enter__(self):
