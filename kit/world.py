@@ -364,6 +364,46 @@ def _cast(x, y, dx, dy, ax, ay, ex, ey, mask=None, z=None, front=False, every=Fa
     return best, j, np.where(hit, denom[rows, j], 0.0), t_every
 
 
+def _cast_front(x, y, dx, dy, ax, ay, ex, ey, mask, z=None, every=False):
+    """:func:`_cast` for front faces only (``d x e > 0``), the world's hot path.
+
+    The same tests with fewer array operations: ``1 / denom`` is taken only
+    where ``denom > 0`` and left 0 elsewhere, which makes ``t = 0`` there and
+    fails ``t > _T_MIN``.  ``mask`` (m,) bool is required (all True for none).
+    Returns ``(t, j, denom, t_every)`` as :func:`_cast`, but ``t_every`` holds
+    front-face crossings only.
+    """
+    wx = ax - x
+    wy = ay - y
+    denom = np.multiply.outer(dx, ey)
+    denom -= np.multiply.outer(dy, ex)
+    front = denom > 0.0
+    front &= mask
+    inv = np.divide(1.0, denom, out=np.zeros_like(denom), where=front)
+    t = (wx * ey - wy * ex) * inv
+    s = np.multiply.outer(dy, wx)
+    s -= np.multiply.outer(dx, wy)
+    s *= inv
+    ok = s >= -_S_EPS
+    ok &= s <= 1.0 + _S_EPS
+    ok &= t > _T_MIN
+    t_every = np.where(ok, t, np.inf) if every else None
+    if z is not None:
+        h0, tan_tilt, heights = z
+        zt = h0 + t * tan_tilt
+        ok &= zt >= 0.0
+        ok &= zt <= heights
+    t = np.where(ok, t, np.inf)
+    j = np.argmin(t, axis=1)
+    rows = _ROWS[: len(j)] if len(j) <= len(_ROWS) else np.arange(len(j))
+    best = t[rows, j]
+    hit = best < np.inf
+    return best, np.where(hit, j, -1), np.where(hit, denom[rows, j], 0.0), t_every
+
+
+_ROWS = np.arange(1024)
+
+
 # First zero of J1: the first null of a piston's main lobe.
 _J1_ZERO = 3.8317059702075125
 
@@ -525,6 +565,10 @@ class PolygonWorld:
         self._heights = np.array([heights[k] for k in owner], dtype=float)
         self._heights_of = list(heights)
         self._corner_a, self._corner_b = _concave_corners(a, b)
+        self._corner_any = self._corner_a | self._corner_b
+        self._end_corner = np.column_stack([self._corner_a, self._corner_b])
+        self._ends = np.stack([a, b], axis=1)
+        self._cos_crit_len = self._cos_crit * self._len
 
     def _visible(self, a, b, owner, tol):
         """Segments not hidden inside a solid nor outside the room."""
@@ -554,11 +598,13 @@ class PolygonWorld:
         self._half_spacing = (
             0.5 * sensor.fov / (sensor.rays - 1) if sensor.rays > 1 else 0.0
         )
+        self._tan_half_spacing = math.tan(self._half_spacing)
         if sensor.pattern == "piston" and half > 0:
             self._directivity = piston_directivity(self._offsets, half)
         else:
             self._directivity = None
         self._wall_mask = sensor.height <= self._heights
+        self._all = np.ones(len(self._heights), dtype=bool)
         # Obstacles lower than the sensor: a beam tilted down can meet their top.
         self._low = [
             (
@@ -570,6 +616,8 @@ class PolygonWorld:
             if self._heights_of[k + 1] < sensor.height
         ]
         self._wavelength = sensor.c / self.frequency
+        self._c, self._period = sensor.c, sensor.counter_period
+        self._range_min, self._range_max = sensor.range_min, sensor.range_max
 
     # --- the World protocol --------------------------------------------------
 
@@ -606,20 +654,9 @@ class PolygonWorld:
         if tilt == 0.0:
             mask, z = self._wall_mask, None
         else:
-            mask, z = None, (self.sensor.height, math.tan(tilt), self._heights)
-        return _cast(
-            x,
-            y,
-            dx,
-            dy,
-            self._ax,
-            self._ay,
-            self._ex,
-            self._ey,
-            mask=mask,
-            z=z,
-            front=True,
-            every=every,
+            mask, z = self._all, (self.sensor.height, math.tan(tilt), self._heights)
+        return _cast_front(
+            x, y, dx, dy, self._ax, self._ay, self._ex, self._ey, mask, z, every
         )
 
     def echo(self, x, y, bearing, tilt=0.0, rng=None) -> float | None:
@@ -655,44 +692,59 @@ class PolygonWorld:
         dx, dy = np.cos(alpha), np.sin(alpha)
         tops = tilt < 0.0 and bool(self._low)
         t, j, denom, t_every = self._hits(x, y, dx, dy, tilt, every=tops)
-        hit = j >= 0
-        jj = np.where(hit, j, 0)
-        cos_tilt = math.cos(tilt)
-        # Specular dropout: cos(incidence) = |d x e| / |e| * cos(tilt).
-        cos_inc = np.abs(denom) * self._inv_len[jj] * cos_tilt
-        r = np.where(hit & (cos_inc > self._cos_crit[jj]), t, np.inf)
-        # Corner reflectors at the ends of the segments met.
-        ca = self._corner_a[jj] & hit
-        cb = self._corner_b[jj] & hit
-        if ca.any() or cb.any():
-            tilt_ok = abs(tilt) < self._crit[jj]
-            hx, hy = x + t * dx, y + t * dy
-            for flag, px, py in (
-                (ca, self._ax[jj], self._ay[jj]),
-                (cb, self._ax[jj] + self._ex[jj], self._ay[jj] + self._ey[jj]),
-            ):
-                flag = flag & tilt_ok
-                if not flag.any():
-                    continue
-                cx, cy = px - x, py - y
-                with np.errstate(invalid="ignore"):
-                    near = np.hypot(hx - px, hy - py) <= self._wavelength
-                off = np.abs(np.angle(np.exp(1j * (np.arctan2(cy, cx) - alpha))))
-                corner = flag & (near | (off <= self._half_spacing))
-                r = np.where(corner, np.minimum(r, np.hypot(cx, cy)), r)
-        if tilt != 0.0:
+        # (j is -1 where no surface is met, and t is inf there: indexing the
+        # last segment with it is harmless.)
+        cos_tilt = math.cos(tilt) if tilt else 1.0
+        # Specular dropout: cos(incidence) = |d x e| / |e| * cos(tilt) must
+        # exceed cos(critical angle).
+        ret = np.abs(denom) * cos_tilt > self._cos_crit_len[j]
+        r = np.where(ret, t, np.inf)
+        cornered = self._corner_any[j] & (j >= 0)
+        if cornered.any():
+            r = self._corners(r, x, y, t, j, alpha, dx, dy, tilt, cornered)
+        if tilt:
             r = self._horizontal(r, t, tilt, t_every)
         if self._directivity is not None:
             d = self._directivity
             keep = d >= 0.5 if rng is None else rng.random(d.shape) < d
             r = np.where(keep, r, np.inf)
         best = float(r.min())
-        if not math.isfinite(best):
+        if best == math.inf:
             return None
         best /= cos_tilt
         if rng is not None and sensor.noise > 0:
-            best += sensor.noise * rng.standard_normal()
+            best += sensor.noise * float(rng.standard_normal())
         return self._reading(best)
+
+    def _corners(self, r, x, y, t, j, alpha, dx, dy, tilt, cornered):
+        """Rays whose surface ends at a concave corner in their share of the beam.
+
+        For the ends ``C`` of the segment a ray met, ``c = C - (x, y)``: the
+        corner is in the ray's share when ``d . c > 0`` and ``|d x c| <=
+        tan(half spacing) d . c``; the ray lands within a wavelength of it when
+        ``|t d - c| <= wavelength``.
+        """
+        k = np.flatnonzero(cornered)
+        jk = j[k]
+        flags = self._end_corner[jk]
+        if tilt:
+            flags = flags & (abs(tilt) < self._crit[jk])[:, None]
+        ends = self._ends[jk]  # (K, 2 ends, xy)
+        cx = ends[..., 0] - x
+        cy = ends[..., 1] - y
+        dxk, dyk = dx[k, None], dy[k, None]
+        dot = dxk * cx + dyk * cy
+        inside = np.abs(dxk * cy - dyk * cx) <= self._tan_half_spacing * dot
+        tk = t[k, None]
+        hx, hy = tk * dxk - cx, tk * dyk - cy
+        near = hx * hx + hy * hy <= self._wavelength**2
+        at = flags & (inside | near)
+        if not at.any():
+            return r
+        dist = np.where(at, np.sqrt(cx * cx + cy * cy), np.inf).min(axis=1)
+        r = r.copy()
+        r[k] = np.minimum(r[k], dist)
+        return r
 
     def _horizontal(self, r, t, tilt, t_every):
         """Rays that meet the floor, the ceiling or a low obstacle's top first."""
@@ -717,12 +769,17 @@ class PolygonWorld:
         return np.where(first, np.where(back, t_h, np.inf), r)
 
     def _reading(self, r: float) -> float | None:
-        """Quantise by the counter (eqs. 1-3) and apply the range limits."""
-        sensor = self.sensor
+        """Quantise by the counter (eqs. 1-3) and apply the range limits.
+
+        The same arithmetic as ``sensor.range_of(sensor.counts(r))``, inlined
+        because it runs on every ping.
+        """
         if not r > 0:
             return None
-        r = float(sensor.range_of(sensor.counts(r)))
-        if r < sensor.range_min or r > sensor.range_max:
+        c, period = self._c, self._period
+        n = math.floor((2.0 * r / c) / period * (1 + 1e-12))
+        r = c * (n * period) / 2.0
+        if r < self._range_min or r > self._range_max:
             return None
         return r
 

@@ -555,3 +555,14 @@ def test_world_cast_meets_the_nearest_front_face(x, y, bearing, boxes):
     e = seg[j[met], 1] - seg[j[met], 0]
     d = np.column_stack([np.cos(angles[met]), np.sin(angles[met])])
     assert np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] > 0)  # a front face
+
+
+@settings(max_examples=300, deadline=None)
+@given(r=st.floats(0.0, 9.0), temperature=st.floats(-20.0, 45.0))
+def test_the_inlined_counter_is_the_sensors(r, temperature):
+    sensor = replace(SENSOR, temperature=temperature)
+    world = PolygonWorld(ROOM, sensor=sensor)
+    expected = sensor.range_of(sensor.counts(r)) if r > 0 else None
+    if expected is not None and not (sensor.range_min <= expected <= sensor.range_max):
+        expected = None
+    assert world._reading(r) == expected
