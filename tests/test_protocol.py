@@ -186,3 +186,15 @@ def test_fuzz_one_changed_byte_is_never_taken_for_the_line(body, pos, delta):
     # Only a hex digit of the checksum turned to the other case reads the same.
     same_digit = i >= len(line) - 3 and chr(line[i]).lower() == chr(old).lower()
     assert (body in out) == same_digit
+
+
+def test_the_examples_in_protocol_md_have_right_checksums():
+    from pathlib import Path
+
+    text = (
+        Path(__file__).resolve().parents[1] / "hardware" / "PROTOCOL.md"
+    ).read_text()
+    examples = re.findall(r"\$([^$*\s`]+)\*([0-9A-F]{2})", text)
+    assert len(examples) >= 15
+    for body, hh in examples:
+        assert f"{pr.checksum(body):02X}" == hh, body
