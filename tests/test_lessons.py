@@ -1,0 +1,161 @@
+"""The lessons, both ways: every grader gives full marks to the kit's reference
+and nothing to the untouched stubs, every notebook runs top to bottom on the
+reference (fast mode), and the notebooks are committed without outputs."""
+
+import ast
+import importlib
+import inspect
+import json
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from kit import grading
+
+ROOT = Path(__file__).resolve().parents[1]
+LESSONS = ROOT / "lessons"
+FOLDERS = sorted(grading.find_lessons(LESSONS).values())
+NOTEBOOKS = sorted(LESSONS.glob("*/lesson.ipynb"))
+
+
+def _grade(tmp_path, reference):
+    """``pytest lessons`` from the repository's root, as a student runs it."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("KIT_")}
+    results = tmp_path / "results.jsonl"
+    env.update(KIT_RESULTS=str(results), MPLBACKEND="Agg")
+    if reference:
+        env["KIT_GRADE"] = "reference"
+    run = subprocess.run(
+        [sys.executable, "-m", "pytest", "lessons", "-q", "-p", "no:cacheprovider"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    records = [json.loads(line) for line in results.read_text().splitlines()]
+    return run, [r for r in records if r["type"] == "test"]
+
+
+def test_lessons_are_complete():
+    assert [f.name[:2] for f in FOLDERS][:7] == [
+        "00",
+        "01",
+        "02",
+        "03",
+        "04",
+        "05",
+        "06",
+    ]
+    for folder in FOLDERS:
+        assert (folder / "lesson.ipynb").is_file(), folder
+        assert (folder / "exercise.py").is_file(), folder
+        assert (folder / f"test_{folder.name}.py").is_file(), folder
+
+
+@pytest.mark.parametrize("folder", FOLDERS, ids=lambda f: f.name)
+def test_stubs_match_the_reference(folder):
+    """Each stub raises NotImplementedError, names its kit function with
+    @reference, and takes the same arguments."""
+    tree = ast.parse((folder / "exercise.py").read_text())
+    assert ast.get_docstring(tree), "exercise.py needs a docstring saying what to do"
+    stubs = [n for n in tree.body if isinstance(n, ast.FunctionDef)]
+    assert stubs
+    for fn in stubs:
+        assert ast.get_docstring(fn), f"{fn.name} needs a docstring"
+        raises = [s for s in fn.body if isinstance(s, ast.Raise)]
+        assert raises and ast.unparse(raises[0].exc) == "NotImplementedError", fn.name
+        (deco,) = fn.decorator_list
+        assert ast.unparse(deco.func) == "reference"
+        module, _, name = deco.args[0].value.partition(":")
+        ref = getattr(importlib.import_module(module), name)
+        namespace = {}
+        exec(
+            compile(ast.Module([fn], []), "stub", "exec"),
+            {"reference": lambda t: lambda f: f},
+            namespace,
+        )
+        grading.same_signature(namespace[fn.name], ref)
+
+
+def test_main_suite_does_not_collect_lessons():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "lessons" not in config["tool"]["pytest"]["ini_options"]["testpaths"]
+    assert (LESSONS / "pytest.ini").is_file()
+
+
+@pytest.mark.slow
+def test_graders_give_the_reference_full_marks(tmp_path):
+    run, records = _grade(tmp_path, reference=True)
+    assert run.returncode == 0, run.stdout[-3000:]
+    scores = grading.scores(records)
+    assert set(scores) == {f.name for f in FOLDERS}
+    for lesson, (points, maximum) in scores.items():
+        assert maximum > 0 and points == maximum, lesson
+    total = sum(m for _, m in scores.values())
+    assert f"score: {total}/{total}" in run.stdout.splitlines()[-2]
+
+
+@pytest.mark.slow
+def test_graders_give_the_stubs_nothing(tmp_path):
+    run, records = _grade(tmp_path, reference=False)
+    assert run.returncode == 1
+    assert {r["lesson"] for r in records} == {f.name for f in FOLDERS}
+    for r in records:
+        assert r["points"] == 0, r["name"]
+        assert "is still a stub" in r["message"], (r["name"], r["message"])
+    assert run.stdout.splitlines()[-2].split()[-1].startswith("0/")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.parent.name)
+def test_notebooks_have_no_outputs(path):
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            assert cell.outputs == [] and cell.execution_count is None, cell.source[:60]
+    assert "widgets" not in nb.metadata
+
+
+def test_notebooks_are_built_by_build_py():
+    sys.path.insert(0, str(LESSONS))
+    try:
+        build = importlib.import_module("build")
+    finally:
+        sys.path.remove(str(LESSONS))
+    assert inspect.getsourcefile(build) == str(LESSONS / "build.py")
+    assert sorted(build.LESSONS) == [p.parent.name for p in NOTEBOOKS]
+    assert build.build(check=True) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.parent.name)
+def test_notebook_runs_on_the_reference(path, monkeypatch):
+    from nbclient import NotebookClient
+
+    monkeypatch.setenv("KIT_GRADE", "reference")
+    monkeypatch.setenv("KIT_FAST", "1")
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    nb = nbformat.read(path, as_version=4)
+    client = NotebookClient(
+        nb,
+        kernel_name="python3",
+        timeout=300,
+        resources={"metadata": {"path": str(path.parent)}},
+    )
+    client.execute()
+    errors = [
+        o
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.outputs
+        if o.output_type == "error"
+    ]
+    assert not errors
+    setup = nb.cells[1].outputs
+    assert any("grading mode: reference" in o.get("text", "") for o in setup)
