@@ -85,34 +85,46 @@ def readings(n, rng, width=COLS * CELL, height=ROWS * CELL, r=RANGE):
     return xs, ys, bs, np.full(n, float(r))
 
 
-def per_reading(make, work, repeats):
-    """Best time over ``repeats`` runs of ``work(grid)`` on a fresh grid, s."""
+#: The clock: CPU time of this process by default, so that other jobs sharing
+#: the machine's cores do not count (``--wall`` for wall-clock time).
+CLOCK = time.process_time
+
+
+def best_time(make, work, repeats):
+    """Best time over ``repeats`` runs of ``work(grid)``, each on a fresh grid, s."""
     best = math.inf
     for _ in range(repeats):
         grid = make()
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         work(grid)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, CLOCK() - t0)
     return best
 
 
 def one_by_one(xs, ys, bs, rs):
+    """One ``integrate`` call per reading."""
+    readings = list(
+        zip(xs.tolist(), ys.tolist(), bs.tolist(), rs.tolist(), strict=True)
+    )
+
     def work(grid):
-        for reading in zip(xs, ys, bs, rs, strict=True):
+        for reading in readings:
             grid.integrate(*reading)
 
     return work
 
 
 def batch(xs, ys, bs, rs):
+    """One ``integrate_many`` call for all the readings."""
+
     def work(grid):
         grid.integrate_many(xs, ys, bs, rs)
 
     return work
 
 
-def cone_cells(make, xs, ys, bs, rs):
-    """Mean number of cells a reading updates."""
+def cells_per_reading(make, xs, ys, bs, rs):
+    """Mean number of cells one reading updates."""
     total = 0
     for reading in zip(xs, ys, bs, rs, strict=True):
         grid = make()
@@ -122,27 +134,25 @@ def cone_cells(make, xs, ys, bs, rs):
 
 
 def inside_small_grid(xs, ys, bs, rs, eps=CELL):
-    """Readings whose whole cone lies inside the 75 x 45 grid."""
-    grid = OccupancyGrid(COLS, ROWS, CELL)
-    keep = []
-    for reading in zip(xs, ys, bs, rs, strict=True):
-        _, _, b, r = reading
-        a = b + np.linspace(-grid.omega / 2, grid.omega / 2, 33)
-        px = reading[0] + (r + eps) * np.cos(a)
-        py = reading[1] + (r + eps) * np.sin(a)
-        keep.append(
-            bool(np.all((px > 0) & (px < COLS * CELL) & (py > 0) & (py < ROWS * CELL)))
-        )
-    keep = np.array(keep)
+    """The readings whose whole cone lies inside the 75 x 45 grid."""
+    omega = OccupancyGrid(COLS, ROWS, CELL).omega
+    keep = np.zeros(len(xs), dtype=bool)
+    for i, (x, y, b, r) in enumerate(zip(xs, ys, bs, rs, strict=True)):
+        a = b + np.linspace(-omega / 2, omega / 2, 65)
+        px, py = x + (r + eps) * np.cos(a), y + (r + eps) * np.sin(a)
+        keep[i] = ((px > 0) & (px < COLS * CELL) & (py > 0) & (py < ROWS * CELL)).all()
     return xs[keep], ys[keep], bs[keep], rs[keep]
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer readings")
+    parser.add_argument("--quick", action="store_true", help="a short run")
+    parser.add_argument("--wall", action="store_true", help="time by wall clock")
     args = parser.parse_args(argv)
+    global CLOCK
+    CLOCK = time.perf_counter if args.wall else time.process_time
     n_loop, n_one, n_many, repeats = (
-        (2, 300, 2000, 2) if args.quick else (5, 3000, 20000, 5)
+        (2, 300, 2000, 2) if args.quick else (5, 2000, 20000, 7)
     )
     rng = np.random.default_rng(2)
 
@@ -152,71 +162,70 @@ def main(argv=None):
     def big():
         return OccupancyGrid(10 * COLS, 10 * ROWS, CELL)
 
-    print(
-        f"kit.grid benchmark; Python {platform.python_version()}, NumPy {np.__version__}"
-    )
-    print(f"grid {COLS} x {ROWS} cells of {CELL} m, {RANGE} m readings, one core")
+    flags = " --quick" * args.quick + " --wall" * args.wall
+    clock = "wall-clock" if args.wall else "CPU (time.process_time)"
+    print(f"kit.grid benchmark: benchmarks/bench_grid.py{flags}")
+    print(f"Python {platform.python_version()}, NumPy {np.__version__}, one process")
+    print(f"grid {COLS} x {ROWS} cells of {CELL} m, readings of {RANGE} m from random")
+    print(f"poses in the room; {clock} times, the best of {repeats} runs")
 
     # 1. integrate against the per-cell loop, on the same readings.
     xs, ys, bs, rs = readings(n_loop, rng)
     g_loop = small()
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for reading in zip(xs, ys, bs, rs, strict=True):
         loop_integrate(g_loop, *reading)
-    t_loop = (time.perf_counter() - t0) / n_loop
+    t_loop = (CLOCK() - t0) / n_loop
     g_fast = small()
     one_by_one(xs, ys, bs, rs)(g_fast)
     same = np.array_equal(g_fast.state, g_loop.state)
     diff = float(np.max(np.abs(g_fast.p - g_loop.p)))
-    t_fast = per_reading(small, one_by_one(xs, ys, bs, rs), repeats * 20) / n_loop
-    print("\n1. integrate vs a per-cell Python loop over the same equations")
-    print(f"   loop       {t_loop * 1e3:10.2f} ms/reading   ({n_loop} readings)")
-    print(f"   integrate  {t_fast * 1e6:10.1f} us/reading")
-    print(f"   ratio      {t_loop / t_fast:10.0f} x   (target >= 100 x)")
-    print(f"   same grid: states equal {same}, max |p difference| {diff:.1e}")
+    t_fast = best_time(small, one_by_one(xs, ys, bs, rs), 20 * repeats) / n_loop
+    print("\n1. integrate against a per-cell Python loop over the same equations")
+    print(f"   loop        {t_loop * 1e3:9.1f} ms per reading ({n_loop} readings)")
+    print(f"   integrate   {t_fast * 1e6:9.1f} us per reading")
+    print(f"   ratio       {t_loop / t_fast:9.0f} x  (target >= 100 x)")
+    print(f"   same map: states equal {same}, largest |p difference| {diff:.1e}")
 
     # 2. readings per second into the 75 x 45 grid.
     xs, ys, bs, rs = readings(n_many, rng)
-    t_one = (
-        per_reading(
-            small, one_by_one(xs[:n_one], ys[:n_one], bs[:n_one], rs[:n_one]), repeats
+    head = (xs[:n_one], ys[:n_one], bs[:n_one], rs[:n_one])
+    t_one = best_time(small, one_by_one(*head), repeats) / n_one
+    t_many = best_time(small, batch(xs, ys, bs, rs), repeats) / n_many
+    cells = cells_per_reading(small, *(a[:200] for a in head))
+    print(f"\n2. readings per second into the {COLS} x {ROWS} grid")
+    print(f"   cells updated per reading   {cells:6.0f}")
+    for label, t in (("integrate", t_one), ("integrate_many", t_many)):
+        print(
+            f"   {label:15s} {1 / t:8.0f} readings/s ({t * 1e6:5.1f} us each), "
+            f"{1 / t / 1e4:.2f} x the target of 10,000/s"
         )
-        / n_one
-    )
-    t_many = per_reading(small, batch(xs, ys, bs, rs), repeats) / n_many
-    cells = cone_cells(small, xs[:200], ys[:200], bs[:200], rs[:200])
-    print("\n2. readings per second into the 75 x 45 grid (8 m readings)")
-    print(f"   cells updated per reading  {cells:8.0f}")
-    print(
-        f"   integrate       {1 / t_one:10.0f} readings/s  ({t_one * 1e6:.1f} us each)"
-    )
-    print(
-        f"   integrate_many  {1 / t_many:10.0f} readings/s  ({t_many * 1e6:.1f} us each)"
-    )
-    print(f"   ratio to target (10,000/s): integrate {1 / t_one / 1e4:.2f}, "
-          f"integrate_many {1 / t_many / 1e4:.2f}")  # fmt: skip
 
     # 3. the same readings on a grid 10x larger in each direction.
-    print("\n3. per-reading cost, 75 x 45 grid vs 750 x 450 grid (same readings)")
+    print(
+        f"\n3. per-reading cost, {COLS} x {ROWS} grid against {10 * COLS} x {10 * ROWS}"
+    )
     sets = {
-        "all readings": (xs[:n_one], ys[:n_one], bs[:n_one], rs[:n_one]),
-        "cones inside the small grid": inside_small_grid(*readings(20 * n_one, rng)),
+        "readings whose cones lie inside the small grid": inside_small_grid(
+            *readings(20 * n_one, rng)
+        ),
+        "all readings (the small grid's walls clip many cones)": head,
     }
-    for label, (x, y, b, r) in sets.items():
-        m = len(x)
-        c_small = cone_cells(small, x[:100], y[:100], b[:100], r[:100])
-        c_big = cone_cells(big, x[:100], y[:100], b[:100], r[:100])
-        t_s = per_reading(small, one_by_one(x, y, b, r), repeats) / m
-        t_b = per_reading(big, one_by_one(x, y, b, r), repeats) / m
-        tm_s = per_reading(small, batch(x, y, b, r), repeats) / m
-        tm_b = per_reading(big, batch(x, y, b, r), repeats) / m
-        print(
-            f"   {label} ({m} readings; cells per reading {c_small:.0f} vs {c_big:.0f})"
-        )
-        print(f"     integrate       {t_s * 1e6:7.1f} vs {t_b * 1e6:7.1f} us/reading,"
-              f" big/small {t_b / t_s:.2f}")  # fmt: skip
-        print(f"     integrate_many  {tm_s * 1e6:7.1f} vs {tm_b * 1e6:7.1f} us/reading,"
-              f" big/small {tm_b / tm_s:.2f}")  # fmt: skip
+    for label, reading_set in sets.items():
+        m = len(reading_set[0])
+        sample = tuple(a[:100] for a in reading_set)
+        c_small = cells_per_reading(small, *sample)
+        c_big = cells_per_reading(big, *sample)
+        print(f"   {label}: {m} readings, {c_small:.0f} and {c_big:.0f} cells each")
+        for name, how in (("integrate", one_by_one), ("integrate_many", batch)):
+            t_s = t_b = math.inf
+            for _ in range(repeats):  # interleaved, so that load hits both alike
+                t_s = min(t_s, best_time(small, how(*reading_set), 1) / m)
+                t_b = min(t_b, best_time(big, how(*reading_set), 1) / m)
+            print(
+                f"     {name:15s} {t_s * 1e6:6.1f} and {t_b * 1e6:6.1f} us per reading,"
+                f" big / small {t_b / t_s:.2f}  (target 1)"
+            )
 
 
 if __name__ == "__main__":

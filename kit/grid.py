@@ -38,9 +38,15 @@ as OctoMap does it: ``l += logit(p(M|o))`` clamped to ``[logit(p_min),
 logit(p_max)]`` (OctoMap's 0.12 and 0.97 by default), ``p = 1 / (1 + exp(-l))``
 and the state is OctoMap's plain threshold: occupied when ``p > 1/2``.
 
-Cost: a reading only visits the cells of its cone's bounding box, so its cost
-does not grow with the grid; :meth:`OccupancyGrid.integrate_many` computes the
-geometry of many readings at once and then applies the updates in order.
+**Cost.**  The cell centres are computed once, with the grid.  A reading
+visits only the cells of its cone's bounding box (:meth:`~OccupancyGrid.integrate`)
+or, row by row, of the interval where each row of that box cuts the cone
+(:meth:`~OccupancyGrid.integrate_many`), so its cost does not grow with the
+grid.  ``integrate_many`` computes the cones of many readings at once, then
+applies the updates in the readings' order: all the cells' first updates
+together, then all their second updates, and so on, which is the same
+arithmetic, in the same order for every cell, as one reading at a time
+(``benchmarks/bench_grid.py`` measures both, docs/benchmarks.md has figures).
 """
 
 from __future__ import annotations
@@ -65,7 +71,7 @@ OMEGA = float(np.radians(30.0))
 
 _FORMAT = 1  # version of the .npz layout written by save()
 _MARGIN = 1e-9  # m, widens bounding boxes against rounding at their edges
-_CHUNK = 200_000  # bounding-box cells handled at once by integrate_many
+_CHUNK = 100_000  # bounding-box cells handled at once by integrate_many
 
 # The model parameters saved with a grid, in the order of the constructor.
 _MODEL = ("omega", "eps", "rmin", "rmax", "k", "update", "no_echo", "t_o", "t_e")
@@ -196,6 +202,7 @@ class OccupancyGrid:
         self._xc = (np.arange(self.cols) + 0.5) * self.cell
         self._yc = (np.arange(self.rows) + 0.5) * self.cell
         self._index = np.arange(self.rows * self.cols).reshape(self.rows, self.cols)
+        self._xcf = np.tile(self._xc, self.rows)  # x of each cell, by flat index
 
     # --- views -------------------------------------------------------------------
 
@@ -362,12 +369,11 @@ class OccupancyGrid:
         cum = np.cumsum(n)
         cuts = np.searchsorted(cum, np.arange(_CHUNK, cum[-1], _CHUNK), side="right")
         edges = np.unique(np.r_[0, cuts, xs.size])
-        width = c1 - c0
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             part = slice(a, b)
             flat, pmo = self._cones(
                 xs[part], ys[part], bs[part], r_pe[part], r_out[part], echo[part],
-                c0[part], r0[part], width[part], n[part],
+                r0[part], r1[part],
             )  # fmt: skip
             self._update_many(flat, pmo)
 
@@ -546,27 +552,52 @@ class OccupancyGrid:
         r1 = np.clip(np.floor(hi_y / self.cell + 0.5), 0, self.rows).astype(np.int64)
         return c0, c1, r0, r1
 
-    def _cones(self, xs, ys, bs, r_pe, r_out, echo, c0, r0, width, n):
+    def _cones(self, xs, ys, bs, r_pe, r_out, echo, r0, r1):
         """Flat cell indices and p(M|o) of the cells of many cones, cone by cone.
 
-        The same arithmetic, element by element, as :meth:`integrate`.
+        Each row of a cone's bounding box cuts the cone (a convex sector) along
+        one interval, found from the arc's circle and the two edges' half-planes
+        (widened by _MARGIN); only the cells of these intervals are visited.  On
+        those cells the arithmetic is that of :meth:`integrate`, element by
+        element.
         """
-        which = np.repeat(np.arange(xs.size), n)
-        offset = np.arange(which.size) - np.repeat(np.cumsum(n) - n, n)
-        w = width[which]
-        col = c0[which] + offset % w
-        row = r0[which] + offset // w
-        dx = self._xc[col] - xs[which]
-        dy = self._yc[row] - ys[which]
-        d2 = dy * dy + dx * dx
-        near = (d2 <= (r_out * r_out)[which]) & (d2 >= self.rmin * self.rmin)
-        which, col, row = which[near], col[near], row[near]
-        delta = np.sqrt(d2[near])
-        theta = (np.arctan2(dy[near], dx[near]) - bs[which] + np.pi) % (
-            2 * np.pi
-        ) - np.pi
+        h = np.maximum(r1 - r0, 0)
+        k = np.repeat(np.arange(xs.size), h)  # the reading of each row
+        row = r0[k] + np.arange(k.size) - np.repeat(np.cumsum(h) - h, h)
+        dy_row = self._yc[row] - ys[k]
+        # The interval [lo, hi] of X = x - x_s inside the sector on this row.
+        reach = r_out[k] + _MARGIN
+        chord2 = reach * reach - dy_row * dy_row
+        chord = np.sqrt(np.maximum(chord2, 0.0))
+        lo, hi, empty = -chord, chord, chord2 < 0
+        right, left = bs[k] - self.omega / 2, bs[k] + self.omega / 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # Inside the right edge: sin(a1) X <= cos(a1) dy + margin; inside the
+            # left edge: -sin(a2) X <= margin - cos(a2) dy.  Both are s X <= t.
+            for s, t in (
+                (np.sin(right), np.cos(right) * dy_row + _MARGIN),
+                (-np.sin(left), _MARGIN - np.cos(left) * dy_row),
+            ):
+                q = t / s
+                hi = np.where(s > 0, np.minimum(hi, q), hi)
+                lo = np.where(s < 0, np.maximum(lo, q), lo)
+                empty |= (s == 0) & (t < 0)
+        x0 = xs[k]
+        c_lo = np.clip(np.ceil((x0 + lo) / self.cell - 0.5), 0, self.cols)
+        c_hi = np.clip(np.floor((x0 + hi) / self.cell + 0.5), 0, self.cols)
+        length = np.where(empty, 0, np.maximum(c_hi - c_lo, 0)).astype(np.int64)
+        start = row * self.cols + c_lo.astype(np.int64)
+        # All the cells of all the intervals, interval after interval.
+        first = np.cumsum(length) - length
+        flat = np.arange(int(length.sum())) + np.repeat(start - first, length)
+        which = np.repeat(k, length)
+        dy = np.repeat(dy_row, length)
+        dx = self._xcf[flat] - xs[which]
+        d2 = (dy * dy) + dx * dx
+        delta = np.sqrt(d2)
+        theta = (np.arctan2(dy, dx) - bs[which] + np.pi) % (2 * np.pi) - np.pi
         pmo, informed = self._evidence(delta, theta, r_pe[which], echo[which])
-        return (row * self.cols + col)[informed], pmo
+        return flat[informed], pmo
 
     def _evidence(self, delta, theta, r_pe, echo):
         """p(M|o) of the cells with some evidence, and which cells those are.
