@@ -91,7 +91,11 @@ class DeviceInfo:
         }
 
 
-def open_port(url: str, baudrate: int = 115200, timeout: float = 0.02):
+#: Timeout of one read from the port, s: replies are awaited in slices of it.
+_READ_TIMEOUT = 0.02
+
+
+def open_port(url: str, baudrate: int = 115200, timeout: float = _READ_TIMEOUT):
     """Open ``url`` with :func:`serial.serial_for_url`; KitError if it fails."""
     try:
         return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout)
@@ -205,6 +209,8 @@ class SerialRig:
         self._can_place = True
         self.ser = serial_port if serial_port is not None else open_port(port, baudrate)
         try:
+            if self.ser.timeout != _READ_TIMEOUT:
+                self.ser.timeout = _READ_TIMEOUT
             self.device = self._handshake(float(handshake))
             cfg = self.device.config
             self._pan_step = self._step_angle(
@@ -254,8 +260,7 @@ class SerialRig:
             now = time.monotonic()
             if now >= deadline:
                 return None
-            try:
-                self.ser.timeout = min(0.05, max(deadline - now, 0.001))
+            try:  # the port's own timeout (20 ms) bounds each read
                 data = self.ser.read(max(1, self.ser.in_waiting))
             except (serial.SerialException, OSError, TypeError) as err:
                 raise KitError(
