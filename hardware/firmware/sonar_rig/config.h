@@ -39,6 +39,11 @@ static const uint8_t TILT_PINS[4] = {A0, A1, A2, A3};   // ULN2003 IN1..IN4, M1
 #define COUNTER_NS 58309UL
 #define PERIOD_MS 100    // emission-reception period (sec. 3-2)
 #define ECHO_TIMEOUT_US 47000UL   // 8 m and back at 343 m/s
+// An HC-SR04 that hears nothing holds ECHO high for about 38 ms (some clones
+// longer), which would read as a target at 6.5 m: pulses this long are "no
+// echo".  Its useful range is about 4 m (23 ms).  With the paper's amplified
+// 40 kHz pair (8 m), set this above ECHO_TIMEOUT_US.
+#define ECHO_MAX_US 30000UL
 
 // Base (optional), open loop: calibrate on the floor.
 #define BASE_UM_PER_MS 200L       // forward speed, micrometres per millisecond

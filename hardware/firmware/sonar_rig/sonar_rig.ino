@@ -52,7 +52,8 @@ static uint32_t hw_echo_us(void) {
   digitalWrite(PIN_TRIG, HIGH);  // a 10 us trigger: the module sends its burst
   delayMicroseconds(10);
   digitalWrite(PIN_TRIG, LOW);
-  return pulseIn(PIN_ECHO, HIGH, ECHO_TIMEOUT_US);  // 0 on timeout: no echo
+  uint32_t us = pulseIn(PIN_ECHO, HIGH, ECHO_TIMEOUT_US);  // 0 on timeout
+  return us >= ECHO_MAX_US ? 0 : us;                        // 0: no echo
 }
 
 static void wheels(int8_t left, int8_t right, uint32_t ms) {
