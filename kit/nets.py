@@ -858,9 +858,12 @@ def table1(n_draws=1, rng=0, p_low=0.0):
     of Table 1 (pattern k is obstructed ahead if bit 2 of k is set, left if
     bit 1, right if bit 0).  Inputs are Vector 1 (A), Vector 2 (L), Vector 3
     (R) of four cone-arc cells each: 0 where the way is free, and where it is
-    obstructed a positive certainty value P drawn uniformly in (p_low, 1],
-    one per cell.  Targets are the obstructed flags (Achour et al., sec. 5-1,
-    Table 1; the kit's reading of its targets is that of DESIGN.md).
+    obstructed a positive certainty value P in (p_low, 1]: each obstructed
+    vector draws a level s uniformly in (p_low, 1], and each of its four
+    cells a P uniformly in (p_low, s] (so that arcs of low certainty, the
+    hardest to tell from no echo, are as common as strong ones).  Targets
+    are the obstructed flags (Achour et al., sec. 5-1, Table 1; the kit's
+    reading of its targets is that of DESIGN.md).
 
     Parameters
     ----------
@@ -886,7 +889,9 @@ def table1(n_draws=1, rng=0, p_low=0.0):
         raise ValueError(f"p_low must be in [0, 1), got {p_low!r}")
     k = np.tile(np.arange(8), n_draws)
     Y = np.stack([(k >> 2) & 1, (k >> 1) & 1, k & 1], axis=1)
-    P = p_low + (1.0 - p_low) * (1.0 - rng.random((len(k), 12)))  # in (p_low, 1]
+    # 1 - U[0, 1) is in (0, 1]: s in (p_low, 1] and P in (p_low, s].
+    s = p_low + (1.0 - p_low) * (1.0 - rng.random((len(k), 3, 1)))
+    P = (p_low + (s - p_low) * (1.0 - rng.random((len(k), 3, 4)))).reshape(-1, 12)
     X = P * np.repeat(Y, 4, axis=1)
     return X, Y
 
@@ -1188,6 +1193,9 @@ class TrainingReport:
 #: Settings of NN1's training (seed aside), used by ``kit train nn1``.
 NN1_RECIPE = {
     "n_draws": 16,  # copies of Table 1 per epoch, each with its own P
+    # P drawn in (0.05, 1]: an arc cell with an echo is never that uncertain,
+    # and values nearer 0 cannot be told from "no echo"
+    "p_low": 0.05,
     "n_hidden": 12,
     "alpha": 3e-3,  # weight-elimination strength while pruning
     "w0": 3.0,  # weight scale of the penalty
@@ -1205,15 +1213,20 @@ NN2_RECIPE = {
 }
 
 
-def nn1_check(net, n_draws=500, rng=1):
-    """NN1's accuracy on fresh Table 1 draws with P in [0.1, 1] and all-zero inputs.
+def nn1_check(net, n_draws=2000, rng=1):
+    """NN1's accuracy on fresh Table 1 draws with every P in [0.1, 1].
 
-    Returns the fraction of the ``8 n_draws + 1`` patterns with all three
-    flags right.
+    The patterns: ``n_draws`` copies of Table 1 with P in (0.1, 1]
+    (:func:`table1` with ``p_low=0.1``), the 8 combinations with every P
+    at exactly 0.1 (the hardest) and at 1, and the all-zero input; returns the
+    fraction of them with all three flags right.
     """
     X, Y = table1(n_draws, rng, p_low=0.1)
-    X = np.vstack([X, np.zeros(12)])
-    Y = np.vstack([Y, np.zeros(3, int)])
+    k = np.arange(8)
+    Y8 = np.stack([(k >> 2) & 1, (k >> 1) & 1, k & 1], axis=1)
+    X8 = np.repeat(Y8, 4, axis=1).astype(float)
+    X = np.vstack([X, 0.1 * X8, X8, np.zeros((1, 12))])
+    Y = np.vstack([Y, Y8, Y8, np.zeros((1, 3), int)])
     return net.score(X, Y)
 
 
@@ -1235,7 +1248,7 @@ def train_nn1(seed=0, verbose=0, **recipe):
     r = {**NN1_RECIPE, **recipe}
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
-    X, Y = table1(r["n_draws"], rng)
+    X, Y = table1(r["n_draws"], rng, p_low=r["p_low"])
     net = NN1(
         r["n_hidden"],
         alpha=r["alpha"],
@@ -1272,7 +1285,7 @@ def train_nn1(seed=0, verbose=0, **recipe):
         seconds=time.perf_counter() - start,
         accuracy={
             "Table 1 (training set)": net.score(X, Y),
-            "P in [0.1, 1] and all-zero (4001 patterns)": nn1_check(net),
+            "P in [0.1, 1] and all-zero (16017 patterns)": nn1_check(net),
         },
         stages=stages,
     )
