@@ -550,7 +550,7 @@ class PolygonWorld:
         extent = float(np.ptp(np.concatenate([a, b]), axis=0).max())
         tol = 1e-9 * max(1.0, extent)
         a, b, owner = _split(a, b, owner, tol)
-        keep = self._visible(a, b, owner, tol)
+        keep = self._visible(a, b, owner, tol, heights)
         a, b, owner = a[keep], b[keep], owner[keep]
         self._a, self._b, self._owner = a, b, owner
         e = b - a
@@ -564,22 +564,30 @@ class PolygonWorld:
         )
         self._heights = np.array([heights[k] for k in owner], dtype=float)
         self._heights_of = list(heights)
-        self._corner_a, self._corner_b = _concave_corners(a, b)
-        self._corner_any = self._corner_a | self._corner_b
-        self._end_corner = np.column_stack([self._corner_a, self._corner_b])
+        self._corner_a, self._corner_b, h_a, h_b = _concave_corners(a, b, self._heights)
+        self._corner_height = np.column_stack([h_a, h_b])
+        self._end_corner_all = np.column_stack([self._corner_a, self._corner_b])
+        self._corner_any_all = self._corner_a | self._corner_b
         self._ends = np.stack([a, b], axis=1)
         self._cos_crit_len = self._cos_crit * self._len
 
-    def _visible(self, a, b, owner, tol):
-        """Segments not hidden inside a solid nor outside the room."""
+    def _visible(self, a, b, owner, tol, heights):
+        """Segments neither outside the room nor hidden inside a solid.
+
+        A surface inside an obstacle at least as tall as itself is hidden; one
+        inside a lower obstacle (the wall behind a low box) still shows above
+        it.
+        """
         from matplotlib.path import Path
 
         e = b - a
         n = np.column_stack([-e[:, 1], e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
         probe = 0.5 * (a + b) + 1e3 * tol * n  # a hair into the free side
         keep = Path(self.boundary).contains_points(probe)
-        for ob in self.obstacles:
-            keep &= ~Path(ob.polygon).contains_points(probe)
+        own = np.asarray([heights[k] for k in owner], dtype=float)
+        for i, ob in enumerate(self.obstacles):
+            covers = heights[i + 1] >= own
+            keep &= ~(Path(ob.polygon).contains_points(probe) & covers)
         return keep
 
     def _set_sensor(self, sensor: Sensor):
@@ -605,6 +613,11 @@ class PolygonWorld:
             self._directivity = None
         self._wall_mask = sensor.height <= self._heights
         self._all = np.ones(len(self._heights), dtype=bool)
+        with np.errstate(invalid="ignore"):
+            self._end_corner = self._end_corner_all & (
+                sensor.height <= self._corner_height
+            )
+        self._corner_any = self._end_corner.any(axis=1)
         # Obstacles lower than the sensor: a beam tilted down can meet their top.
         self._low = [
             (
@@ -699,7 +712,8 @@ class PolygonWorld:
         # exceed cos(critical angle).
         ret = np.abs(denom) * cos_tilt > self._cos_crit_len[j]
         r = np.where(ret, t, np.inf)
-        cornered = self._corner_any[j] & (j >= 0)
+        any_corner = self._corner_any_all if tilt else self._corner_any
+        cornered = any_corner[j] & (j >= 0)
         if cornered.any():
             r = self._corners(r, x, y, t, j, alpha, dx, dy, tilt, cornered)
         if tilt:
@@ -726,12 +740,20 @@ class PolygonWorld:
         """
         k = np.flatnonzero(cornered)
         jk = j[k]
-        flags = self._end_corner[jk]
-        if tilt:
-            flags = flags & (abs(tilt) < self._crit[jk])[:, None]
         ends = self._ends[jk]  # (K, 2 ends, xy)
         cx = ends[..., 0] - x
         cy = ends[..., 1] - y
+        if tilt:
+            # The beam's height at the corner must be on it, and a corner
+            # sends a tilted beam back tilted the other way.
+            z = self.sensor.height + np.sqrt(cx * cx + cy * cy) * math.tan(tilt)
+            with np.errstate(invalid="ignore"):
+                flags = (
+                    self._end_corner_all[jk] & (z >= 0) & (z <= self._corner_height[jk])
+                )
+            flags &= (abs(tilt) < self._crit[jk])[:, None]
+        else:
+            flags = self._end_corner[jk]
         dxk, dyk = dx[k, None], dy[k, None]
         dot = dxk * cx + dyk * cy
         inside = np.abs(dxk * cy - dyk * cx) <= self._tan_half_spacing * dot
@@ -895,16 +917,19 @@ def _split(a, b, owner, tol, block=512):
     return np.array(na), np.array(nb), np.array(no)
 
 
-def _concave_corners(a, b):
-    """Flags ``(at_a, at_b)`` of segment ends that are concave corners.
+def _concave_corners(a, b, heights):
+    """Concave corners at segment ends: ``(at_a, at_b, height_a, height_b)``.
 
     With free space on the left of every directed segment, the corner at a
     point where a segment arrives and another leaves is concave (less than
-    180 deg of free space) when the path turns left there.
+    180 deg of free space) when the path turns left there.  A corner is as
+    tall as the lower of its two surfaces (``nan`` where there is none).
     """
     m = len(a)
     at_a = np.zeros(m, dtype=bool)
     at_b = np.zeros(m, dtype=bool)
+    h_a = np.full(m, np.nan)
+    h_b = np.full(m, np.nan)
     starts: dict[tuple, list[int]] = {}
     for j in range(m):
         starts.setdefault((a[j, 0], a[j, 1]), []).append(j)
@@ -914,9 +939,11 @@ def _concave_corners(a, b):
             if e[j, 0] * e[k, 1] - e[j, 1] * e[k, 0] > 1e-12 * (
                 np.hypot(*e[j]) * np.hypot(*e[k])
             ):
-                at_b[j] = True
-                at_a[k] = True
-    return at_a, at_b
+                h = min(heights[j], heights[k])
+                at_b[j], at_a[k] = True, True
+                h_b[j] = h if np.isnan(h_b[j]) else max(h_b[j], h)
+                h_a[k] = h if np.isnan(h_a[k]) else max(h_a[k], h)
+    return at_a, at_b, h_a, h_b
 
 
 #: Worlds a scenario can name (``world: polygon``).

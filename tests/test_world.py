@@ -143,6 +143,17 @@ def test_a_box_lower_than_the_beam_is_not_seen():
     assert tall.echo(14.0, 3.0, 0.0) == counter(2.0)
 
 
+def test_the_wall_behind_a_low_box_shows_above_it():
+    low = Obstacle(rect(8.0, 0.0, 2.0, 1.0), height=0.5, name="low box")
+    world = PolygonWorld(ROOM, [low])
+    assert world.echo(9.0, 3.0, -math.pi / 2) == counter(3.0)  # over the box
+    # Its feet are corners only 0.5 m tall: the beam at 1 m passes over them.
+    assert world.echo(5.0, 3.0, math.radians(-45)) is None
+    tall = PolygonWorld(ROOM, [replace(low, height=None)])
+    assert tall.echo(9.0, 3.0, -math.pi / 2) == counter(2.0)
+    assert tall.echo(5.0, 3.0, math.radians(-45)) == counter(math.hypot(3, 3))
+
+
 def test_tilting_down_finds_the_low_box_at_the_slant_range():
     low = Obstacle(rect(16.0, 2.0, 1.0, 2.0), height=0.8, name="low box")
     world = PolygonWorld(ROOM, [low])
