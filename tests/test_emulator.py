@@ -251,3 +251,43 @@ def test_cli_errors_are_words_not_tracebacks(tmp_path, capsys):
     bad.write_text('{"type": "reading"}\n')
     assert kit_main(["replay", str(bad)]) == 2
     assert "bad.jsonl" in capsys.readouterr().err
+
+
+def test_delay_ms_slows_every_reply(tiny):
+    import time
+
+    import simpy
+
+    from kit.rig.serial import SerialRig
+
+    with emulate(tiny, delay_ms=150) as emu:
+        rig = SerialRig(
+            simpy.Environment(), emu.port, timeout=0.5, operator=trust_operator
+        )
+        t0 = time.monotonic()
+        gen = rig.ping()
+
+        def proc():
+            yield from gen
+
+        rig.env.run(rig.env.process(proc()))
+        assert time.monotonic() - t0 >= 0.15
+        assert rig.env.now >= 150_000  # the wait went by in simulated time too
+        rig.close()
+
+
+def test_kit_rig_ports_lists_what_pyserial_finds(monkeypatch, capsys):
+    from serial.tools import list_ports
+    from serial.tools.list_ports_common import ListPortInfo
+
+    port = ListPortInfo("/dev/ttyACM7")
+    port.description = "Arduino Uno"
+    port.hwid = "USB VID:PID=2341:0043"
+    monkeypatch.setattr(list_ports, "comports", lambda: [port])
+    assert kit_main(["rig", "ports"]) == 0
+    assert capsys.readouterr().out.strip() == (
+        "/dev/ttyACM7  Arduino Uno  [USB VID:PID=2341:0043]"
+    )
+    monkeypatch.setattr(list_ports, "comports", lambda: [])
+    assert kit_main(["rig", "ports"]) == 0
+    assert "no serial ports found" in capsys.readouterr().out
