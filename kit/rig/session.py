@@ -43,7 +43,9 @@ def header_of(scenario, **extra) -> dict:
         "format": FORMAT,
         "version": VERSION,
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "scenario": str(scenario.path) if scenario.path is not None else None,
+        "scenario": (
+            str(Path(scenario.path).resolve()) if scenario.path is not None else None
+        ),
         "name": scenario.name,
         "seed": int(scenario.seed),
         "grid": {"cols": int(g.cols), "rows": int(g.rows), "cell": float(g.cell)},
