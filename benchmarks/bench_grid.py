@@ -222,9 +222,10 @@ def main(argv=None):
             for _ in range(repeats):  # interleaved, so that load hits both alike
                 t_s = min(t_s, best_time(small, how(*reading_set), 1) / m)
                 t_b = min(t_b, best_time(big, how(*reading_set), 1) / m)
+            per_cell = (t_b / c_big) / (t_s / c_small)
             print(
                 f"     {name:15s} {t_s * 1e6:6.1f} and {t_b * 1e6:6.1f} us per reading,"
-                f" big / small {t_b / t_s:.2f}  (target 1)"
+                f" big / small {t_b / t_s:.2f} (target 1), per cell {per_cell:.2f}"
             )
 
 

@@ -332,7 +332,7 @@ class OccupancyGrid:
         dy = self._yc[r0:r1] - y
         d2 = (dy * dy)[:, None] + dx * dx
         delta = np.sqrt(d2)
-        theta = (np.arctan2(dy[:, None], dx) - b + np.pi) % (2 * np.pi) - np.pi
+        theta = (np.arctan2(dy[:, None], dx) + (np.pi - b)) % (2 * np.pi) - np.pi
         pmo, informed = self._evidence(delta, theta, r_pe, echo)
         self._update(self._index[r0:r1, c0:c1][informed], pmo)
 
@@ -595,7 +595,7 @@ class OccupancyGrid:
         dx = self._xcf[flat] - xs[which]
         d2 = (dy * dy) + dx * dx
         delta = np.sqrt(d2)
-        theta = (np.arctan2(dy, dx) - bs[which] + np.pi) % (2 * np.pi) - np.pi
+        theta = (np.arctan2(dy, dx) + (np.pi - bs)[which]) % (2 * np.pi) - np.pi
         pmo, informed = self._evidence(delta, theta, r_pe[which], echo[which])
         return flat[informed], pmo
 
@@ -607,8 +607,12 @@ class OccupancyGrid:
         """
         p_theta = eq.pe_theta(theta, self.omega)  # eqs. (6) and (9)
         pe = eq.pe_delta(delta, r_pe, self.eps, self.rmin) * p_theta  # eq. (4)
-        po = np.where(echo, eq.po_delta(delta, r_pe, self.eps) * p_theta, 0.0)  # (7)
-        informed = (pe > 0) | (po > 0)
+        po = eq.po_delta(delta, r_pe, self.eps) * p_theta  # eq. (7)
+        if isinstance(echo, np.ndarray):
+            po = np.where(echo, po, 0.0)
+        elif not echo:
+            po = np.zeros_like(po)
+        informed = (pe + po) > 0  # both are >= 0
         pmo = eq.measurement_likelihood(pe[informed], po[informed], self.k)
         return np.asarray(pmo, dtype=float), informed
 
