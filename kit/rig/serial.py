@@ -353,7 +353,7 @@ class SerialRig:
             while (msg := self._read_message(deadline, what)) is not None:
                 if msg.kind == "E" and msg.seq in (seq, 0):
                     code = msg.args[0]
-                    if code == pr.Err.BAD_CHECKSUM:
+                    if code in (pr.Err.BAD_CHECKSUM, pr.Err.TOO_LONG):
                         break  # our line arrived damaged: send it again
                     if code == pr.Err.BUSY:
                         time.sleep(min(self.timeout, 0.05))
