@@ -320,6 +320,12 @@ def cmd_emulate(args) -> int:
         )
     except ValueError as err:
         raise KitError(str(err)) from None
+    import signal
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _terminate)  # kill: stop as Ctrl-C does
     print(f"port: {emu.port}", flush=True)
     print(
         f"kit rig emulate: {sc.name} on {emu.port}; Ctrl-C stops",
