@@ -284,7 +284,14 @@ class OccupancyGrid:
         return x, y
 
     def contains(self, col, row):
-        """Whether ``(col, row)`` is a cell of the grid (bool or array of bool)."""
+        """Whether ``(col, row)`` is a cell of the grid (bool or array of bool).
+
+        Examples
+        --------
+        >>> g = OccupancyGrid(20, 10, 0.2)
+        >>> g.contains(*g.w2g(3.9, 1.9)), g.contains(*g.w2g(4.1, 1.0))
+        (True, False)
+        """
         col = np.asarray(col)
         row = np.asarray(row)
         inside = (col >= 0) & (col < self.cols) & (row >= 0) & (row < self.rows)
@@ -319,7 +326,10 @@ class OccupancyGrid:
         0
         """
         x, y, b = _number("x", x), _number("y", y), _number("bearing", bearing)
-        r = math.nan if r is None else float(r)
+        try:
+            r = math.nan if r is None else float(r)
+        except (TypeError, ValueError):
+            raise ValueError(f"r must be a range in m or None, got {r!r}") from None
         echo = r <= self.rmax  # False for NaN
         if (echo and not r > self.rmin) or (not echo and self.no_echo == "skip"):
             return  # rejected (sec. 3-2)
