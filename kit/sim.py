@@ -12,8 +12,8 @@ This module models that rig as SimPy processes, each a plain generator on a
 
 - the *ping clock* (:meth:`SimRig._clock`), one tick per ``sensor.period``;
 - the *emission* (:meth:`SimRig._emission`): the transmitter's burst
-  (:meth:`SimRig._burst`, ``sensor.burst``) and the echo, which arrives one time
-  of flight after the emission; the counter's N is computed (eqs. 1-3 through
+  (``sensor.burst``) and the echo, which arrives one time of flight after the
+  emission; the counter's N is computed (eqs. 1-3 through
   :meth:`kit.sensor.Sensor.counts`), not counted one event per pulse;
 - the *pan stepper* M2 and the *tilt stepper* M1 (:class:`Stepper`), one event
   per step of ``robot.pan_step`` rad at ``robot.pan_rate`` steps/s;
@@ -92,9 +92,10 @@ EVENT_KINDS = (
 class EventLog:
     """Every emission, echo, stepper step, move and turn, with its time.
 
-    A compact structure of arrays: four parallel lists (``t`` in integer
+    A compact list of tuples ``(t, kind, a, b)``: ``t`` in integer
     microseconds, ``kind`` a code of :data:`EVENT_KINDS`, and two values ``a``,
-    ``b`` whose meaning depends on the kind, listed in :data:`EVENT_KINDS`).
+    ``b`` whose meaning depends on the kind (listed in :data:`EVENT_KINDS`;
+    NaN where unused).  :meth:`arrays` gives it as a structure of arrays.
 
     Examples
     --------
@@ -104,47 +105,45 @@ class EventLog:
     (1, 'echo')
     """
 
-    __slots__ = ("t", "kind", "a", "b")
+    __slots__ = ("rows",)
 
     def __init__(self) -> None:
-        self.t: list[int] = []
-        self.kind: list[int] = []
-        self.a: list[float] = []
-        self.b: list[float] = []
+        self.rows: list[tuple[int, int, float, float]] = []
 
     def append(self, t: int, kind: int, a: float = math.nan, b: float = math.nan):
-        self.t.append(t)
-        self.kind.append(kind)
-        self.a.append(a)
-        self.b.append(b)
+        self.rows.append((t, kind, a, b))
 
     def __len__(self) -> int:
-        return len(self.t)
+        return len(self.rows)
 
     def names(self) -> list[str]:
         """The kind of each event, by name."""
-        return [EVENT_KINDS[k] for k in self.kind]
+        return [EVENT_KINDS[r[1]] for r in self.rows]
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as NumPy arrays ``t`` (int64 us), ``kind`` (int8), ``a``, ``b``."""
+        if not self.rows:
+            t, k, a, b = (), (), (), ()
+        else:
+            t, k, a, b = zip(*self.rows, strict=True)
         return {
-            "t": np.asarray(self.t, dtype=np.int64),
-            "kind": np.asarray(self.kind, dtype=np.int8),
-            "a": np.asarray(self.a, dtype=float),
-            "b": np.asarray(self.b, dtype=float),
+            "t": np.asarray(t, dtype=np.int64),
+            "kind": np.asarray(k, dtype=np.int8),
+            "a": np.asarray(a, dtype=float),
+            "b": np.asarray(b, dtype=float),
         }
 
     def count(self, kind: int | str) -> int:
         """How many events of one kind (code or name)."""
         if isinstance(kind, str):
             kind = EVENT_KINDS.index(kind)
-        return self.kind.count(kind)
+        return sum(1 for r in self.rows if r[1] == kind)
 
     def csv_lines(self) -> list[str]:
         """The log as CSV lines: ``t_us,t_s,event,a,b`` (header first)."""
         lines = ["t_us,t_s,event,a,b"]
         names = EVENT_KINDS
-        for t, k, a, b in zip(self.t, self.kind, self.a, self.b, strict=True):
+        for t, k, a, b in self.rows:
             sa = "" if a != a else f"{a:.9g}"
             sb = "" if b != b else f"{b:.9g}"
             lines.append(f"{t},{t / US:.6f},{names[k]},{sa},{sb}")
@@ -194,19 +193,18 @@ class Stepper:
         d = 1 if n > 0 else -1
         timeout = self.env.timeout
         dt = self.dt
-        t = self.log.t
-        kind = self.log.kind
-        a = self.log.a
-        b = self.log.b
-        env = self.env
+        rows = self.log.rows
+        kind = self.kind
         step = self.step
+        nan = math.nan
+        t = self.env.now
+        i = self.index
         for _ in range(abs(n)):
             yield timeout(dt)
-            self.index += d
-            t.append(env.now)
-            kind.append(self.kind)
-            a.append(self.index * step)
-            b.append(math.nan)
+            t += dt  # == env.now: integer ticks, one timeout of dt per step
+            i += d
+            self.index = i
+            rows.append((t, kind, i * step, nan))
         return abs(n)
 
 
@@ -228,49 +226,101 @@ def _snap_heading(h: float) -> float:
     return h
 
 
-def _path_clear(segments: np.ndarray, p0, p1, clearance: float) -> bool:
-    """True when the path p0 -> p1 stays ``clearance`` m away from every segment."""
+class _Walls:
+    """The world's surfaces, ready for the base's collision test."""
+
+    def __init__(self, segments):
+        segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+        self.n = len(segs)
+        self.a = segs[:, 0, :]
+        self.ab = segs[:, 1, :] - self.a
+        self.ll = np.einsum("ij,ij->i", self.ab, self.ab)
+        self.ends = np.concatenate([segs[:, 0, :], segs[:, 1, :]])
+
+    def clear(self, p0, p1, clearance: float) -> bool:
+        """True when the path p0 -> p1 stays ``clearance`` m from every surface."""
+        if self.n == 0:
+            return True
+        if self.n <= _SMALL:
+            return self._clear_small(p0, p1, clearance)
+        p = np.asarray(p0, dtype=float)
+        q = np.asarray(p1, dtype=float)
+        a, ab, ll = self.a, self.ab, self.ll
+        r = q - p
+        # Crossing: p + t r = a + u ab with t, u in [0, 1].
+        denom = r[0] * ab[:, 1] - r[1] * ab[:, 0]
+        ap = a - p
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (ap[:, 0] * ab[:, 1] - ap[:, 1] * ab[:, 0]) / denom
+            u = (ap[:, 0] * r[1] - ap[:, 1] * r[0]) / denom
+        if np.any((denom != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)):
+            return False
+        # The end point's distance to every surface.
+        qa = q - a
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = np.clip(np.where(ll > 0, (qa * ab).sum(axis=1) / ll, 0.0), 0.0, 1.0)
+        dq = qa - w[:, None] * ab
+        if np.min((dq * dq).sum(axis=1)) < clearance * clearance:
+            return False
+        # The surfaces' ends' distance to the path.
+        rr = float(r @ r)
+        if rr > 0:
+            e = self.ends - p
+            w = np.clip((e @ r) / rr, 0.0, 1.0)
+            de = e - w[:, None] * r
+            if np.min((de * de).sum(axis=1)) < clearance * clearance:
+                return False
+        return True
+
+    def _clear_small(self, p0, p1, clearance: float) -> bool:
+        """:meth:`clear` in plain Python: faster than NumPy for a few surfaces."""
+        px, py = float(p0[0]), float(p0[1])
+        qx, qy = float(p1[0]), float(p1[1])
+        rx, ry = qx - px, qy - py
+        rr = rx * rx + ry * ry
+        c2 = clearance * clearance
+        for (ax, ay), (bx, by), ll in zip(
+            self.a.tolist(), self.ab.tolist(), self.ll.tolist(), strict=True
+        ):
+            denom = rx * by - ry * bx
+            apx, apy = ax - px, ay - py
+            if denom != 0:
+                t = (apx * by - apy * bx) / denom
+                u = (apx * ry - apy * rx) / denom
+                if 0 <= t <= 1 and 0 <= u <= 1:
+                    return False
+            qax, qay = qx - ax, qy - ay
+            w = min(max((qax * bx + qay * by) / ll, 0.0), 1.0) if ll > 0 else 0.0
+            dx, dy = qax - w * bx, qay - w * by
+            if dx * dx + dy * dy < c2:
+                return False
+            if rr > 0:
+                for ex, ey in ((ax - px, ay - py), (ax + bx - px, ay + by - py)):
+                    w = min(max((ex * rx + ey * ry) / rr, 0.0), 1.0)
+                    dx, dy = ex - w * rx, ey - w * ry
+                    if dx * dx + dy * dy < c2:
+                        return False
+        return True
+
+
+#: Up to this many surfaces the collision test runs in plain Python.
+_SMALL = 24
+
+
+def _path_clear(segments, p0, p1, clearance: float) -> bool:
+    """True when the path p0 -> p1 stays ``clearance`` m away from every segment.
+
+    Examples
+    --------
+    >>> wall = np.array([[[1.0, -1.0], [1.0, 1.0]]])
+    >>> _path_clear(wall, (0, 0), (0.5, 0), 0.1), _path_clear(wall, (0, 0), (2, 0), 0.1)
+    (True, False)
+    >>> _path_clear(wall, (0, 0), (0.95, 0), 0.1)
+    False
+    """
     if segments is None or len(segments) == 0:
         return True
-    a = segments[:, 0, :]
-    b = segments[:, 1, :]
-    p = np.asarray(p0, dtype=float)
-    q = np.asarray(p1, dtype=float)
-
-    def cross(u, v):
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-    r = q - p
-    s = b - a
-    denom = cross(np.broadcast_to(r, s.shape), s)
-    ap = a - p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tt = cross(ap, s) / denom
-        uu = cross(ap, np.broadcast_to(r, s.shape)) / denom
-    hit = (denom != 0) & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1)
-    if np.any(hit):
-        return False
-
-    def point_seg(pt, a, b):
-        ab = b - a
-        ll = np.einsum("ij,ij->i", ab, ab)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            w = np.where(ll > 0, np.einsum("ij,ij->i", pt - a, ab) / ll, 0.0)
-        w = np.clip(w, 0.0, 1.0)
-        d = pt - (a + w[:, None] * ab)
-        return np.sqrt(np.einsum("ij,ij->i", d, d))
-
-    dmin = min(
-        point_seg(np.broadcast_to(q, a.shape), a, b).min(),
-        point_seg(np.broadcast_to(p, a.shape), a, b).min() if np.any(r) else np.inf,
-    )
-    # Distances from the segments' ends to the path.
-    if np.any(r):
-        ends = np.concatenate([a, b])
-        pp = np.broadcast_to(p, ends.shape)
-        qq = np.broadcast_to(q, ends.shape)
-        dmin = min(dmin, point_seg(ends, pp, qq).min())
-    return bool(dmin >= clearance)
+    return _Walls(segments).clear(p0, p1, clearance)
 
 
 class SimRig:
@@ -347,10 +397,9 @@ class SimRig:
         self._T = float(s.counter_period)
         self._n_max = int(s.counts(s.range_max))
         try:
-            segs = world.segments()
-            self._segments = np.asarray(segs, dtype=float).reshape(-1, 2, 2)
+            self._walls = _Walls(world.segments())
         except (AttributeError, NotImplementedError):
-            self._segments = None
+            self._walls = None
         self._tick: simpy.Event = env.event()
         self._clock_proc = env.process(self._clock())
 
@@ -364,11 +413,6 @@ class SimRig:
             yield env.timeout(period)
             tick, self._tick = self._tick, env.event()
             tick.succeed(env.now)
-
-    def _burst(self) -> Generator[simpy.Event, object, None]:
-        """Process: the transmitter's burst (sec. 3-2: 1.5 ms)."""
-        yield self.env.timeout(self._burst_t)
-        self.log.append(self.env.now, BURST, self.sensor.burst)
 
     def counter(self, r: float) -> tuple[int, float, float]:
         """The counter for a true range ``r`` m: ``(N, d, TOF)``.
@@ -391,36 +435,47 @@ class SimRig:
         return n, self._c * (n * self._T) / 2.0, tof
 
     def _emission(self) -> Generator[simpy.Event, object, Reading]:
-        """Process: one emission and its echo, with the counter's N (eqs. 1-3).
+        """One emission: the burst, then the echo, with the counter's N (eqs. 1-3).
 
-        The echo arrives one time of flight ``2 r / c`` after the emission; the
-        counter has then counted ``N = floor(TOF / T)`` pulses and the reading
-        is ``d = c T N / 2``.  With no echo (or one outside ``[range_min,
+        A plain generator run inside the caller's process by :meth:`ping`.
+        The transmitter fires at ``t0`` and its burst lasts ``sensor.burst``
+        (sec. 3-2: 1.5 ms; logged ``burst`` when it ends).  The echo arrives
+        one time of flight ``2 r / c`` after ``t0``; the counter has then
+        counted ``N = floor(TOF / T)`` pulses and the reading is
+        ``d = c T N / 2``.  With no echo (or a range outside ``[range_min,
         range_max]``) the receiver gives up after the time of flight of
-        ``range_max``.
+        ``range_max`` (logged ``silence``).  Returns when both the burst and
+        the echo (or silence) are over.
         """
         env = self.env
         s = self.sensor
+        log = self.log
         t0 = env.now
         x, y, h = self._x, self._y, self._h
         pan, tilt = self.pan.angle, self.tilt.angle
-        self.log.append(t0, EMIT, pan, tilt)
-        env.process(self._burst())
-        bearing = h + pan - HALF_PI
-        r = self.world.echo(x, y, bearing, tilt, rng=self.rng)
-        n = None
-        d = None
+        log.append(t0, EMIT, pan, tilt)
+        r = self.world.echo(x, y, h + pan - HALF_PI, tilt, rng=self.rng)
+        n = d = None
         if r is not None and s.range_min <= r <= s.range_max:
             n, d, tof = self.counter(r)
-            yield env.timeout(ticks(tof))
-            if not s.range_min <= d <= s.range_max:
-                n = d = None
+            if s.range_min <= d <= s.range_max:
+                end, arrival = ticks(tof), (ECHO, n, d)
             else:
-                self.log.append(env.now, ECHO, n, d)
-        else:
-            yield env.timeout(self._listen)
+                n = d = None
         if d is None:
-            self.log.append(env.now, SILENCE, self._n_max)
+            end, arrival = self._listen, (SILENCE, self._n_max, math.nan)
+        burst = self._burst_t
+        if end > burst:
+            yield env.timeout(burst)
+            log.append(env.now, BURST, s.burst)
+            yield env.timeout(end - burst)
+            log.append(env.now, *arrival)
+        else:  # an echo from nearer than c * burst / 2 comes back during the burst
+            yield env.timeout(end)
+            log.append(env.now, *arrival)
+            if burst > end:
+                yield env.timeout(burst - end)
+            log.append(env.now, BURST, s.burst)
         reading = Reading(t0, x, y, h, pan, tilt, n, d)
         self.readings.append(reading)
         return reading
@@ -448,7 +503,7 @@ class SimRig:
         Returns the :class:`kit.rig.Reading`.
         """
         yield self._tick
-        return (yield self.env.process(self._emission()))
+        return (yield from self._emission())
 
     def move(self, distance: float):
         """Drive straight ahead ``distance`` m at ``speed`` (one event).
@@ -460,7 +515,9 @@ class SimRig:
         x, y, h = self._x, self._y, self._h
         nx = round(x + distance * math.cos(h), 9)
         ny = round(y + distance * math.sin(h), 9)
-        if not _path_clear(self._segments, (x, y), (nx, ny), self.clearance):
+        if self._walls is not None and not self._walls.clear(
+            (x, y), (nx, ny), self.clearance
+        ):
             self.log.append(self.env.now, BLOCKED, distance, h)
             return False
         yield self.env.timeout(ticks(abs(distance) / self.speed))
@@ -606,6 +663,7 @@ def controller(
     max_t = ticks(plan.max_time)
     yield from rig.tilt_to(0.0)
     sweep = ("right", "ahead", "left")
+    nn_seen: dict[bytes, tuple[bool, bool, bool]] = {}
     for k, start in enumerate(plan.scans):
         if place is not None:
             yield from place(*start)
@@ -651,7 +709,12 @@ def controller(
                     for name in NN1_ORDER
                 ]
             )
-            nn_obstructed = _obstructed(nn1, inputs)
+            key = inputs.tobytes()
+            nn_obstructed = nn_seen.get(key)
+            if nn_obstructed is None:  # NN1 is deterministic: ask once per input
+                nn_obstructed = _obstructed(nn1, inputs)
+                if len(nn_seen) < 4096:
+                    nn_seen[key] = nn_obstructed
             near = tuple(
                 cones[name][1] is not None and cones[name][1] <= plan.safety
                 for name in NN1_ORDER

@@ -370,3 +370,49 @@ def test_counter_matches_the_sensor_bit_for_bit():
         assert n == s.counts(float(r))
         assert d == s.range_of(n)
         assert tof == 2 * float(r) / s.c
+
+
+def test_collision_test_small_and_large_agree():
+    """The plain-Python and NumPy collision tests give the same answers."""
+    rng = np.random.default_rng(5)
+    segs = rng.uniform(0, 4, size=(40, 2, 2))
+    big = sim._Walls(segs)
+    assert big.n > sim._SMALL
+    blocked = 0
+    for _ in range(300):
+        p = rng.uniform(0, 4, 2)
+        q = p + rng.normal(0, 0.3, 2)
+        # A path is clear of all the surfaces iff it is clear of each one.
+        each = all(sim._Walls(segs[i : i + 1]).clear(p, q, 0.1) for i in range(40))
+        assert big.clear(p, q, 0.1) == each
+        assert sim._Walls(segs[:8]).clear(p, q, 0.1) == all(
+            sim._Walls(segs[i : i + 1]).clear(p, q, 0.1) for i in range(8)
+        )
+        blocked += not each
+    assert 0 < blocked < 300
+
+
+def test_an_echo_during_the_burst_is_logged_before_its_end():
+    class Near(BoxWorld):
+        def echo(self, *a, **k):
+            return 0.1  # 0.58 ms there and back, inside the 1.5 ms burst
+
+    env, rig = make_rig(Near())
+    log = []
+
+    def proc(env):
+        reading = yield from rig.ping()
+        log.append((env.now, reading))
+
+    env.process(proc(env))
+    env.run(until=ticks(1.0))
+    t, reading = log[0]
+    assert rig.log.names() == ["emit", "echo", "burst"]
+    ev = rig.log.arrays()
+    assert list(ev["t"] - reading.t) == [
+        0,
+        ticks(2 * 0.1 / rig.sensor.c),
+        ticks(1.5e-3),
+    ]
+    assert t - reading.t == ticks(1.5e-3)
+    assert reading.range == pytest.approx(0.1, abs=0.01)
