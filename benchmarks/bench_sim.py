@@ -175,8 +175,8 @@ def main(repeats: int = 5) -> int:
     )
     print(
         f"  SimPy events/s, whole run              {run_events:10.0f}   "
-        f"{run_events / bare:.2f}  ({m['simpy_events']} events per wall s; world echoes "
-        "and grid included)"
+        f"{run_events / bare:.2f}  ({m['simpy_events']} events, per wall second; "
+        "world echoes and grid included)"
     )
     ok = wall <= 10 and m["realtime_factor"] >= 100 and model / bare >= 0.30
     print("  targets met" if ok else "  TARGETS NOT MET")
