@@ -498,6 +498,9 @@ class PolygonWorld:
     #: Transducers' resonance, Hz (sec. 3-1): one wavelength is the corner's
     #: catch distance.
     frequency = 40e3
+    #: Above this many surfaces, each fan first drops the surfaces out of its
+    #: wedge (fewer ray-segment tests; not worth its own cost in small rooms).
+    cull_above = 48
 
     def __init__(
         self,
@@ -569,6 +572,7 @@ class PolygonWorld:
         self._end_corner_all = np.column_stack([self._corner_a, self._corner_b])
         self._corner_any_all = self._corner_a | self._corner_b
         self._ends = np.stack([a, b], axis=1)
+        self._bx, self._by = b[:, 0].copy(), b[:, 1].copy()
         self._cos_crit_len = self._cos_crit * self._len
 
     def _visible(self, a, b, owner, tol, heights):
@@ -607,6 +611,7 @@ class PolygonWorld:
             0.5 * sensor.fov / (sensor.rays - 1) if sensor.rays > 1 else 0.0
         )
         self._tan_half_spacing = math.tan(self._half_spacing)
+        self._cullable = sensor.fov < math.pi * 0.9
         if sensor.pattern == "piston" and half > 0:
             self._directivity = piston_directivity(self._offsets, half)
         else:
@@ -660,17 +665,47 @@ class PolygonWorld:
         and obstacle tops are not included (see :meth:`echo`).
         """
         angles = np.asarray(angles, dtype=float).reshape(-1)
-        t, j, _, _ = self._hits(x, y, np.cos(angles), np.sin(angles), tilt)
+        # The wedge cull needs a fan: ascending angles spanning under 0.9 pi.
+        span = angles[-1] - angles[0] if len(angles) else 0.0
+        fan = bool(np.all(np.diff(angles) >= 0)) and span < 0.9 * math.pi
+        t, j, _, _ = self._hits(x, y, np.cos(angles), np.sin(angles), tilt, cull=fan)
         return t, j
 
-    def _hits(self, x, y, dx, dy, tilt, every=False):
-        if tilt == 0.0:
-            mask, z = self._wall_mask, None
-        else:
-            mask, z = self._all, (self.sensor.height, math.tan(tilt), self._heights)
-        return _cast_front(
-            x, y, dx, dy, self._ax, self._ay, self._ex, self._ey, mask, z, every
-        )
+    def _hits(self, x, y, dx, dy, tilt, every=False, cull=True):
+        ax, ay, ex, ey = self._ax, self._ay, self._ex, self._ey
+        heights = self._heights
+        mask = self._wall_mask if tilt == 0.0 else self._all
+        idx = None
+        if cull and len(ax) > self.cull_above and self._cullable:
+            idx = self._in_fan(x, y, dx, dy)
+            ax, ay, ex, ey = ax[idx], ay[idx], ex[idx], ey[idx]
+            mask, heights = mask[idx], heights[idx]
+        z = None if tilt == 0.0 else (self.sensor.height, math.tan(tilt), heights)
+        t, j, denom, t_every = _cast_front(x, y, dx, dy, ax, ay, ex, ey, mask, z, every)
+        if idx is not None:
+            j = np.where(j >= 0, idx[j], -1)
+            if t_every is not None:
+                full = np.full((len(dx), len(self._ax)), np.inf)
+                full[:, idx] = t_every
+                t_every = full
+        return t, j, denom, t_every
+
+    def _in_fan(self, x, y, dx, dy):
+        """Indices of the segments that may meet the fan (a conservative cull).
+
+        The fan lies in the wedge between its edge rays, in front of the
+        sensor; a segment with both ends beyond one of the wedge's two edge
+        lines, or both behind the sensor, cannot meet it.
+        """
+        wax, way = self._ax - x, self._ay - y
+        wbx, wby = self._bx - x, self._by - y
+        rx, ry, lx, ly = dx[0], dy[0], dx[-1], dy[-1]  # right and left edges
+        cx, cy = rx + lx, ry + ly
+        eps = -1e-9
+        out = ((rx * way - ry * wax) < eps) & ((rx * wby - ry * wbx) < eps)
+        out |= ((wax * ly - way * lx) < eps) & ((wbx * ly - wby * lx) < eps)
+        out |= ((cx * wax + cy * way) < eps) & ((cx * wbx + cy * wby) < eps)
+        return np.flatnonzero(~out)
 
     def echo(self, x, y, bearing, tilt=0.0, rng=None) -> float | None:
         """The range the sensor reads, or ``None`` when no echo comes back.

@@ -562,10 +562,30 @@ def test_world_cast_meets_the_nearest_front_face(x, y, bearing, boxes):
         assert np.all(t <= sure * (1 + 1e-9) + 1e-9)
         assert np.all(t >= maybe * (1 - 1e-9) - 1e-9)
         assert np.all(j >= 0)  # the room is closed
+    # The fan's wedge cull (used in large worlds) changes nothing.
+    world.cull_above = 0
+    t_cull, j_cull = world.cast(x, y, angles)
+    np.testing.assert_array_equal(t_cull, t)
+    assert np.all((j_cull >= 0) == (j >= 0))
     met = j >= 0
     e = seg[j[met], 1] - seg[j[met], 0]
     d = np.column_stack([np.cos(angles[met]), np.sin(angles[met])])
     assert np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] > 0)  # a front face
+
+
+def test_cast_takes_any_angles_in_a_large_world():
+    world = PolygonWorld(ROOM, [Obstacle(circle((10, 3), 1, sides=64))])
+    assert len(world.segments()) > world.cull_above
+    angles = np.array([0.0, math.pi, 0.5, -2.0])  # not a fan: no cull
+    t, _ = world.cast(5.0, 3.0, angles)
+    # The pillar's vertex (9, 3), the wall x = 0, the walls y = 6 and y = 0.
+    expected = [4.0, 5.0, 3.0 / math.sin(0.5), 3.0 / math.sin(2.0)]
+    np.testing.assert_allclose(t, expected, rtol=1e-12)
+    fan = np.linspace(-0.2, 0.2, 25)
+    t_fan, _ = world.cast(5.0, 3.0, fan)
+    world.cull_above = 10**9
+    np.testing.assert_array_equal(world.cast(5.0, 3.0, fan)[0], t_fan)
+    np.testing.assert_array_equal(world.cast(5.0, 3.0, angles)[0], t)
 
 
 @settings(max_examples=300, deadline=None)
