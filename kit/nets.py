@@ -454,6 +454,7 @@ class Backprop:
         :func:`kit.equations.momentum_step` and :func:`kit.equations.apply_step`
         (the tests check that both agree).
         """
+        self._packed_cache = None  # the weights change in place below
         W1, W2 = self.W_hidden_, self.W_output_
         H, I1 = W1.shape
         n_out = W2.shape[0]
@@ -562,6 +563,7 @@ class Backprop:
                 stop = "every E(n) < E0 (nothing left to learn)"
                 break
         self.n_iter_ = epoch
+        self._packed_cache = None
         self.stop_reason_ = stop
         if self.verbose:
             print(
@@ -642,27 +644,42 @@ class Backprop:
 
     # -- prediction ---------------------------------------------------------------
 
-    def _forward(self, X):
-        """Hidden and output signals for a checked X (n, I)."""
+    def _packed(self):
+        """The weights rearranged so that y = (1 + tanh(tanh(X A1 + c1) A2 + c2))/2.
+
+        With phi(z) = (1 + tanh(z/2))/2 the halves fold into the weights, so a
+        prediction is two products, two additions and two tanh (the simulator
+        calls NN1 once per robot position).  Cached for the current weight
+        arrays: :meth:`fit` (which changes them in place), :meth:`update` and
+        :meth:`prune` renew it; assign new arrays rather than edit them.
+        """
         W1, W2 = self.W_hidden_, self.W_output_
-        h = X @ W1[:, :-1].T
-        h += W1[:, -1]
-        h *= 0.5
-        np.tanh(h, out=h)
-        h *= 0.5
-        h += 0.5
-        y = h @ W2[:, :-1].T
-        y += W2[:, -1]
-        y *= 0.5
-        np.tanh(y, out=y)
-        y *= 0.5
-        y += 0.5
-        return h, y
+        packed = getattr(self, "_packed_cache", None)
+        if packed is None or packed[0] is not W1 or packed[1] is not W2:
+            A2 = 0.25 * W2[:, :-1].T
+            c2 = 0.5 * W2[:, -1] + A2.sum(axis=0)
+            A1 = np.ascontiguousarray(0.5 * W1[:, :-1].T)
+            packed = (W1, W2, A1, 0.5 * W1[:, -1], np.ascontiguousarray(A2), c2)
+            self._packed_cache = packed
+        return packed[2:]
+
+    def _tanh_outputs(self, X):
+        """tanh(z/2) of the output neurones for a checked X (n, I): y = (1 + t)/2."""
+        A1, c1, A2, c2 = self._packed()
+        t = X @ A1
+        t += c1
+        np.tanh(t, out=t)
+        t = t @ A2
+        t += c2
+        return np.tanh(t, out=t)
 
     def decision_function(self, X):
         """The output neurones' signals y in (0, 1), shape (n, outputs)."""
         self._check_fitted()
-        return self._forward(self._check_X(X, self.n_features_in_))[1]
+        y = self._tanh_outputs(self._check_X(X, self.n_features_in_))
+        y *= 0.5
+        y += 0.5
+        return y
 
     def predict_proba(self, X):
         """Output signals as probabilities, shape (n, outputs).
@@ -676,11 +693,6 @@ class Backprop:
             y /= y.sum(axis=1, keepdims=True)
         return y
 
-    def _decide(self, y):
-        if self.classes_ is None:
-            return y > 0.5
-        return self.classes_[np.argmax(y, axis=1)]
-
     def predict(self, X):
         """Predicted labels: the class of the largest output, or outputs > 0.5.
 
@@ -688,7 +700,11 @@ class Backprop:
         -------
         array, shape (n,) of class labels, or (n, outputs) of bool
         """
-        return self._decide(self.decision_function(X))
+        self._check_fitted()
+        t = self._tanh_outputs(self._check_X(X, self.n_features_in_))
+        if self.classes_ is None:
+            return t > 0.0  # y > 0.5
+        return self.classes_[np.argmax(t, axis=1)]
 
     def score(self, X, y):
         """Accuracy: the fraction of patterns whose every label is right."""
@@ -945,8 +961,15 @@ class NN1(Backprop):
         )
 
     def _check_X(self, X, n_features=12):
-        X = super()._check_X(X, 12)
-        if np.any((X < 0) | (X > 1)):
+        try:
+            X = np.asarray(X, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("X must be an array of numbers, shape (n, 12)") from None
+        if X.ndim != 2 or X.shape[1] != 12 or X.shape[0] == 0:
+            raise ValueError(f"X must have shape (n, 12) (A, L, R arcs), got {X.shape}")
+        if not np.all((X >= 0.0) & (X <= 1.0)):
+            if np.isnan(X).any():
+                raise ValueError("X must not contain NaN values")
             raise ValueError(
                 "NN1's inputs are cone-arc certainty values in [0, 1] "
                 "(0: no echo), got values outside"
@@ -962,7 +985,7 @@ class NN1(Backprop):
 
     def predict(self, X):
         """Obstructed ahead, left, right: X (n, 12) -> (n, 3) of bool."""
-        return self.decision_function(X) > 0.5
+        return super().predict(X)
 
 
 def choose_direction(obstructed):

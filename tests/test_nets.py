@@ -204,6 +204,22 @@ def test_predict_proba_and_score():
     assert nn1.score(X, 1 - Y) == 0.0
 
 
+def test_predictions_follow_the_weights_through_warm_fits():
+    X, Y = nets.table1(2, rng=0)
+    net = nets.NN1(3, max_epochs=5, random_state=0).fit(X, Y)
+    y0 = net.decision_function(X)
+    np.testing.assert_array_equal(net.predict(X), y0 > 0.5)
+    h = nets.sigmoid(X @ net.W_hidden_[:, :-1].T + net.W_hidden_[:, -1])
+    np.testing.assert_allclose(
+        y0, nets.sigmoid(h @ net.W_output_[:, :-1].T + net.W_output_[:, -1])
+    )
+    net.set_params(warm_start=True).fit(X, Y)  # changes the weights in place
+    h = nets.sigmoid(X @ net.W_hidden_[:, :-1].T + net.W_hidden_[:, -1])
+    y1 = nets.sigmoid(h @ net.W_output_[:, :-1].T + net.W_output_[:, -1])
+    assert not np.allclose(y0, y1)
+    np.testing.assert_allclose(net.decision_function(X), y1)
+
+
 def test_same_seed_same_weights_other_seed_other_weights():
     v, c = nets.nn2_training_set(10, rng=0)
     a = nets.NN2(max_epochs=20, random_state=7).fit(v, c)
