@@ -349,9 +349,11 @@ class OccupancyGrid:
     def integrate_many(self, xs, ys, bearings, rs):
         """Integrate readings in order; the same result as :meth:`integrate` on each.
 
-        The cones' geometry and p(M|o) are computed for all the readings at
-        once; the updates, which depend on their order (hysteresis, clamping),
-        are then applied reading after reading.
+        The cones' geometry and p(M|o) are computed for many readings at once;
+        the updates, which depend on their order (eq. (13) in floating point,
+        the hysteresis, the clamping), are then applied in the readings' order
+        for every cell, by rounds (see the module's notes): the result is the
+        same, bit for bit, as calling :meth:`integrate` on each reading.
 
         Parameters
         ----------
