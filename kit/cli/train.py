@@ -45,12 +45,12 @@ def register(subparsers):
 
 def plot_curve(net, report, path):
     """Save the learning curve (E_G per epoch, log scale) as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # The Agg canvas, without pyplot: no window, no change of anyone's backend.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6, 3.5), dpi=100)
+    FigureCanvasAgg(fig)
     ax = fig.subplots()
     ax.semilogy(range(1, len(net.loss_curve_) + 1), net.loss_curve_, lw=1)
     ax.axhline(net.eg0, color="grey", ls="--", lw=0.8, label=f"EG0 = {net.eg0:g}")
