@@ -34,6 +34,7 @@ __all__ = [
     "timeline",
     "matrix_text",
     "matrix_window",
+    "busiest_window",
 ]
 
 #: How the 2D map draws each class of NN2 (marker, colour, size, label).
@@ -367,6 +368,30 @@ def matrix_window(
     return slice(r0, r0 + h), slice(c0, c0 + w)
 
 
+def busiest_window(classes: np.ndarray, size=(12, 16), stride=2) -> tuple[slice, slice]:
+    """The ``size`` window showing the most of the map: the most distinct classes,
+    then the most cells called occupied (ties: the lowest, leftmost).
+
+    Examples
+    --------
+    >>> c = np.full((20, 30), -3); c[15, 25] = 3; c[16, 24] = 1
+    >>> rows, cols = busiest_window(c, size=(4, 6))
+    >>> bool(c[rows, cols].max() == 3), (rows.stop - rows.start, cols.stop - cols.start)
+    (True, (4, 6))
+    """
+    classes = np.asarray(classes)
+    rows, cols = classes.shape
+    h, w = min(size[0], rows), min(size[1], cols)
+    best, where = None, (slice(0, h), slice(0, w))
+    for r0 in range(0, rows - h + 1, stride):
+        for c0 in range(0, cols - w + 1, stride):
+            part = classes[r0 : r0 + h, c0 : c0 + w]
+            score = (len(np.unique(part)), int((part > 0).sum()))
+            if best is None or score > best:
+                best, where = score, (slice(r0, r0 + h), slice(c0, c0 + w))
+    return where
+
+
 def matrix_text(
     v: np.ndarray,
     rows: slice,
@@ -459,9 +484,10 @@ def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
     if n < 2:
         return 0, 0, len(t)
     bounds = [int(x) for x in traj[:, 0]]
+    from kit.sim import MOVE, TURN
+
     if position is None:
         position = 1 if n > 2 else 0
-        from kit.sim import TURN
 
         for i in range(1, n - 1):
             if traj[i + 1, 4] != traj[i, 4]:
@@ -474,6 +500,9 @@ def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
     t1 = bounds[position + 1] if position + 1 < n else int(t[-1])
     i0 = int(np.searchsorted(t, t0, side="left"))
     i1 = int(np.searchsorted(t, t1, side="right"))
+    # Leave out the move (or turn) that brought the robot here.
+    while i0 < i1 and t[i0] == t0 and kind[i0] in (MOVE, TURN):
+        i0 += 1
     return position, i0, i1
 
 
@@ -515,12 +544,10 @@ def write_outputs(result, out) -> dict[str, Path]:
     paths["metrics.json"] = _write_text(
         out / "metrics.json", json.dumps(metrics, indent=2, allow_nan=True) + "\n"
     )
-    start = sc.robot.scans[0].start
-    centre = (int(start[1] // cell), int(start[0] // cell))
-    rs, cs = matrix_window(grid.p.shape, centre)
+    rs, cs = busiest_window(result.classes)
     paths["matrix.txt"] = _write_text(
         out / "matrix.txt",
-        f"# {sc.name}: part of the final map around the first start\n"
+        f"# {sc.name}: the part of the final map with the most classes\n"
         + matrix_text(np.asarray(grid.v), rs, cs, classes=result.classes)
         + "\n",
     )
