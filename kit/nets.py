@@ -842,7 +842,10 @@ def load(path, expected=None):
     if kind is None or (expected is not None and not issubclass(kind, expected)):
         want = expected.__name__ if expected else "a kit network"
         raise KitError(f"{path}: holds a {meta.get('class')!r}, expected {want}")
-    net = kind(**meta["params"])
+    try:
+        net = kind(**meta["params"])
+    except TypeError as err:
+        raise KitError(f"{path}: bad hyper-parameters ({err})") from None
     try:
         net.W_hidden_ = np.ascontiguousarray(arrays["W_hidden"], dtype=float)
         net.W_output_ = np.ascontiguousarray(arrays["W_output"], dtype=float)
@@ -1262,6 +1265,13 @@ def train_nn1(seed=0, verbose=0, **recipe):
        neurones left without weights.
     3. Retrain without the penalty (``warm_start``), eta = K/I for the
        remaining sizes.
+
+    What it reaches (seed 0, the shipped NN1): 12-3-3 with 12 weights, one
+    hidden neurone per direction (eta_O = 2/3), 100 % on Table 1 and on P in
+    [0.1, 1]; other seeds give 12-3-3 or 12-4-3.  DESIGN.md reads 12-4-3 from
+    the paper's eta_O = 0.50.  Since Table 1's four arc cells are always all
+    zero or all positive, the penalty keeps only one to three of them per
+    direction: NN1 answers for Table 1's situations, not for half-seen arcs.
 
     Returns
     -------
