@@ -21,7 +21,15 @@ def register(subparsers):
     p = subparsers.add_parser(
         "train",
         help="train NN1 or NN2 and save the weights and the learning curve",
-        description=__doc__.split("\n\n")[1],
+        description=(
+            "Train NN1 (from 12 hidden neurones with the weight-elimination penalty, "
+            "then pruned and retrained) or NN2 (1-9-6 on its six classes). Prints a "
+            "progress line per block of epochs, the final architecture, accuracies "
+            "and stop reason; writes the weights (.npz) and a PNG of the learning "
+            "curve beside them. The same seed gives the same weights; the shipped "
+            "networks are 'kit train nn1 --out kit/data/nn1.npz' and "
+            "'kit train nn2 --out kit/data/nn2.npz'."
+        ),
     )
     p.add_argument("net", choices=("nn1", "nn2"), help="which network to train")
     p.add_argument(
