@@ -149,7 +149,9 @@ def _mismatch(got, want, rtol, atol) -> str | None:
     """Why ``got`` does not match ``want``, or None when it does."""
     if want is None or isinstance(want, (str, bool)):
         return None if got == want else f"you returned {_short(got)}, not {want!r}"
-    if isinstance(want, (list, tuple)) and any(isinstance(w, str) for w in want):
+    if isinstance(want, (list, tuple)) and any(
+        isinstance(w, (str, slice)) for w in want
+    ):
         if not isinstance(got, (list, tuple)) or len(got) != len(want):
             return f"you returned {_short(got)}; a list of {len(want)} is expected"
         for i, (g, w) in enumerate(zip(got, want, strict=True)):

@@ -43,15 +43,8 @@ def _grade(tmp_path, reference):
 
 
 def test_lessons_are_complete():
-    assert [f.name[:2] for f in FOLDERS][:7] == [
-        "00",
-        "01",
-        "02",
-        "03",
-        "04",
-        "05",
-        "06",
-    ]
+    # Lesson 10 (the lab) comes with the lab's own issue.
+    assert [f.name[:2] for f in FOLDERS] == [f"{n:02d}" for n in range(10)]
     for folder in FOLDERS:
         assert (folder / "lesson.ipynb").is_file(), folder
         assert (folder / "exercise.py").is_file(), folder
