@@ -566,7 +566,7 @@ def test_world_cast_meets_the_nearest_front_face(x, y, bearing, boxes):
     world.cull_above = 0
     t_cull, j_cull = world.cast(x, y, angles)
     np.testing.assert_array_equal(t_cull, t)
-    assert np.all((j_cull >= 0) == (j >= 0))
+    np.testing.assert_array_equal(j_cull, j)
     met = j >= 0
     e = seg[j[met], 1] - seg[j[met], 0]
     d = np.column_stack([np.cos(angles[met]), np.sin(angles[met])])
