@@ -54,6 +54,9 @@ __all__ = [
     "run",
     "HALF_PI",
     "PAN",
+    "scores",
+    "plan_of",
+    "make_env",
 ]
 
 HALF_PI = 0.5 * math.pi
@@ -916,7 +919,7 @@ def run(
             )
 
     def scan_end(k):
-        scan_metrics.append(_scores(km.evaluate(grid, truth)))
+        scan_metrics.append(scores(km.evaluate(grid, truth)))
         report(k, done=True)
 
     trace.on_scan_end = scan_end
@@ -939,7 +942,7 @@ def run(
     nn2 = nets.load_nn2()
     classes = _nn2_classes(nn2, grid)
     wall_s = time.perf_counter() - wall0
-    metrics = _scores(km.evaluate(grid, truth))
+    metrics = scores(km.evaluate(grid, truth))
     metrics.update(
         readings=len(rig.readings),
         events=len(rig.log),
@@ -999,8 +1002,18 @@ SCORE_KEYS = {
 }
 
 
-def _scores(m: dict) -> dict:
-    """``evaluate``'s scores under ``metrics.json``'s names (plain floats)."""
+def scores(m: dict) -> dict:
+    """``kit.metrics.evaluate``'s scores under ``metrics.json``'s names.
+
+    ``precision``, ``recall``, ``f1`` become ``occupied_precision``,
+    ``occupied_recall``, ``occupied_f1``; ``murphy`` becomes ``murphy_score``;
+    the counts get a ``truth_`` prefix; values are plain Python numbers.
+
+    Examples
+    --------
+    >>> scores({"coverage": 1.0, "f1": 0.5, "murphy": 2.0, "cells": 3.0})
+    {'coverage': 1.0, 'occupied_f1': 0.5, 'murphy_score': 2.0, 'truth_cells': 3.0}
+    """
     out = {SCORE_KEYS[k]: _plain(m[k]) for k in SCORE_KEYS if k in m}
     for k, v in m.items():
         if k not in SCORE_KEYS:
