@@ -28,7 +28,9 @@ from kit.rig.serial import trust_operator
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "scenarios" / "tiny_room.yaml"
-FAST = {"timeout": 0.1, "retries": 8, "handshake": 3.0, "operator": trust_operator}
+# Without faults no reply is ever late, so a generous timeout costs nothing and
+# keeps a loaded test machine from looking like a silent device.
+FAST = {"timeout": 0.5, "retries": 8, "handshake": 5.0, "operator": trust_operator}
 
 
 class StandInNN1:
@@ -110,7 +112,9 @@ def test_the_emulator_run_builds_the_simulated_map_exactly(tiny, simulated, tmp_
 def test_garbled_and_dropped_lines_lose_no_intact_reading(tiny, simulated, tmp_path):
     path = tmp_path / "s.jsonl"
     with emulate(tiny, garble=0.01, drop=0.01, fault_seed=3) as emu:
-        result = session.run_rig(tiny, emu.port, session_path=path, **FAST)
+        result = session.run_rig(
+            tiny, emu.port, session_path=path, **dict(FAST, timeout=0.2)
+        )
         faults = dict(emu.faults)
         pings = emu.model.pings
     assert faults["garbled"] > 0 and faults["dropped"] > 0
@@ -180,7 +184,7 @@ def test_kit_run_with_rig_writes_the_simulated_map(tiny, simulated, tmp_path):
                 "--operator",
                 "trust",
                 "--rig-timeout",
-                "0.1",
+                "0.5",
                 "--quiet",
             ]
         )
