@@ -160,6 +160,11 @@ def run(name, world, n_fans, repeat, sensor):
         return out
 
     t_kit, ours = best_of(repeat, kit_cast)
+    # The raw caster: every ray against every segment, no wedge cull.
+    cull, world.cull_above = world.cull_above, 10**9
+    t_raw, raw = best_of(repeat, kit_cast)
+    world.cull_above = cull
+    same = all(np.array_equal(p, q) for p, q in zip(raw, ours, strict=True))
     t_echo, _ = best_of(repeat, kit_echo)
     t_shp, theirs = best_of(repeat, shapely_cast)
     t_batch, batch = best_of(repeat, shapely_batch)
@@ -173,8 +178,10 @@ def run(name, world, n_fans, repeat, sensor):
     tests = m * rays * n_fans
     per = 1e6 / n_fans
     print(f"\n{name}: {m} segments, {n_fans} fans of {rays} rays")
-    rate = tests / t_kit / 1e6
-    print(f"  kit cast        {t_kit * per:9.1f} us/fan  {rate:8.1f} M tests/s")
+    rate = tests / t_raw / 1e6
+    culled = "wedge cull on" if m > world.cull_above else "no cull below"
+    print(f"  kit cast        {t_kit * per:9.1f} us/fan  ({culled} {world.cull_above})")
+    print(f"  kit cast, raw   {t_raw * per:9.1f} us/fan  {rate:8.1f} M tests/s")
     print(f"  kit echo        {t_echo * per:9.1f} us/fan  (whole echo model)")
     print(
         f"  shapely per fan {t_shp * per:9.1f} us/fan  "
@@ -186,9 +193,9 @@ def run(name, world, n_fans, repeat, sensor):
     )
     print(
         f"  agreement: max |kit - shapely| = {worst:.1e} m, rays hit by one only:"
-        f" {differ}, batched == per fan: {agree}"
+        f" {differ}, batched == per fan: {agree}, cull == raw: {same}"
     )
-    return t_shp / t_kit, tests / t_kit
+    return t_shp / t_kit, tests / t_raw
 
 
 def main(argv=None):
@@ -208,7 +215,7 @@ def main(argv=None):
         ("1,000-segment hall", thousand_segments),
     ):
         results[name] = run(name, make(), args.fans, args.repeat, sensor)
-    print("\nsummary (targets: >= 5x shapely per fan, >= 20 M tests/s)")
+    print("\nsummary (targets: >= 5x shapely per fan, >= 20 M raw tests/s)")
     for name, (ratio, rate) in results.items():
         speed = "ok" if ratio >= 5 else "BELOW 5x"
         rate_ok = "ok" if rate >= 20e6 else "below 20 M (per-call overhead bound)"
