@@ -1268,7 +1268,8 @@ def train_nn1(seed=0, verbose=0, **recipe):
 
     What it reaches (seed 0, the shipped NN1): 12-3-3 with 12 weights, one
     hidden neurone per direction (eta_O = 2/3), 100 % on Table 1 and on P in
-    [0.1, 1]; other seeds give 12-3-3 or 12-4-3.  DESIGN.md reads 12-4-3 from
+    [0.1, 1]; seeds 1-4 give 12-3-3 three times and 12-4-3 once, 11 to 17
+    weights, all at 100 % on the same checks.  DESIGN.md reads 12-4-3 from
     the paper's eta_O = 0.50.  Since Table 1's four arc cells are always all
     zero or all positive, the penalty keeps only one to three of them per
     direction: NN1 answers for Table 1's situations, not for half-seen arcs.
