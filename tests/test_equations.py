@@ -232,7 +232,13 @@ def test_measurement_likelihood_on_the_arc_on_the_axis_and_outside():
 def test_measurement_likelihood_never_reaches_0_or_1(pe, po, k):
     p_m_o = eq.measurement_likelihood(pe, po, k)
     assert 0.0 < p_m_o < 1.0
-    assert (p_m_o > 0.5) == (po > pe) or po == pe
+    # More occupied than empty evidence never lowers p(M|o) below 1/2, and back.
+    if po > pe:
+        assert p_m_o >= 0.5
+    elif po < pe:
+        assert p_m_o <= 0.5
+    else:
+        assert p_m_o == 0.5
 
 
 def test_bayes_update_worked_example():
