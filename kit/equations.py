@@ -42,25 +42,28 @@ __all__ = [
 EMPTY, UNKNOWN, OCCUPIED = -1, 0, 1
 
 
-def _positive(name, value):
+def _check(name, value, ok, expected):
+    """Validate a parameter: a fast path for plain numbers, NumPy for arrays."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if ok(value):
+            return float(value)
+        raise ValueError(f"{name} must be {expected}, got {value}")
     value = np.asarray(value, dtype=float)
-    if np.any(~(value > 0)):
-        raise ValueError(f"{name} must be > 0, got {value}")
+    if not np.all(ok(value)):
+        raise ValueError(f"{name} must be {expected}, got {value}")
     return value
+
+
+def _positive(name, value):
+    return _check(name, value, lambda v: v > 0, "> 0")
 
 
 def _non_negative(name, value):
-    value = np.asarray(value, dtype=float)
-    if np.any(~(value >= 0)):
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
+    return _check(name, value, lambda v: v >= 0, ">= 0")
 
 
 def _omega(omega):
-    omega = np.asarray(omega, dtype=float)
-    if np.any(~((omega > 0) & (omega < np.pi))):
-        raise ValueError(f"omega must be in (0, pi) rad, got {omega}")
-    return omega
+    return _check("omega", omega, lambda v: (v > 0) & (v < np.pi), "in (0, pi) rad")
 
 
 def _result(x):
@@ -435,9 +438,7 @@ def measurement_likelihood(pe, po, k=0.9):
     >>> measurement_likelihood(0.0, 0.0)      # no information
     0.5
     """
-    k = np.asarray(k, dtype=float)
-    if np.any(~((k > 0) & (k < 1))):
-        raise ValueError(f"k must be in (0, 1), got {k}")
+    k = _check("k", k, lambda v: (v > 0) & (v < 1), "in (0, 1)")
     pe = np.asarray(pe, dtype=float)
     po = np.asarray(po, dtype=float)
     return _result(0.5 + 0.5 * k * (po - pe))
