@@ -221,3 +221,23 @@ def test_kit_run_is_registered():
     from kit.cli import COMMANDS
 
     assert "run" in COMMANDS
+
+
+def test_progress_bar_shows_scan_time_and_readings(capsys):
+    from kit.cli.run import _Progress
+
+    bar = _Progress(4, enabled=True)
+    bar({"scan": 2, "scans": 4, "scan_done": False, "sim_time_s": 61.2, "readings": 36})
+    bar({"scan": 2, "scans": 4, "scan_done": True, "sim_time_s": 70.0, "readings": 42})
+    bar.close()
+    err = capsys.readouterr().err
+    assert "scan 2 of 4" in err and "42 readings" in err and "1/4" in err
+    quiet = _Progress(4, enabled=False)
+    quiet({"scan": 1, "scans": 4, "scan_done": True, "sim_time_s": 1, "readings": 1})
+    quiet.close()
+    assert capsys.readouterr().err == ""
+
+
+def test_not_a_terminal_means_no_progress_bar(tmp_path, capsys):
+    assert main(["run", str(TINY), "--out", str(tmp_path / "o")]) == 0
+    assert "scan 1 of 1" not in capsys.readouterr().err

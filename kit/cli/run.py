@@ -118,7 +118,9 @@ class _Progress:
                 file=sys.stderr,
                 dynamic_ncols=True,
                 mininterval=0.2,
-                bar_format="{desc} {bar} {n_fmt}/{total_fmt} [{elapsed}] {postfix}",
+                bar_format=(
+                    "{desc} {bar} {n_fmt}/{total_fmt} scans [{elapsed}]{postfix}"
+                ),
             )
 
     def __call__(self, info: dict) -> None:
