@@ -15,7 +15,7 @@ cannot use.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_world.py [--fans N] [--repeat K]
+    .venv/bin/python benchmarks/bench_world.py [--fans N] [--repeat K] [--wall]
 
 Targets (issue 4): the kit >= 5x faster than shapely, >= 20 million ray-segment
 tests per second.
@@ -95,12 +95,17 @@ def poses(world, n, seed=1):
     return out
 
 
+#: The clock: CPU time of this process (steadier on a shared machine than the
+#: wall clock; ``--wall`` switches).
+CLOCK = time.process_time
+
+
 def best_of(repeat, fn):
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         result = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(CLOCK() - t0)
     return min(times), result
 
 
@@ -202,11 +207,16 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fans", type=int, default=600, help="fans per world")
     parser.add_argument("--repeat", type=int, default=3, help="best of K runs")
+    parser.add_argument("--wall", action="store_true", help="time by the wall clock")
     args = parser.parse_args(argv)
+    global CLOCK
+    if args.wall:
+        CLOCK = time.perf_counter
     sensor = Sensor()
+    clock = "wall-clock" if args.wall else "CPU (time.process_time)"
     print(
         f"numpy {np.__version__}, shapely {shapely.__version__}; "
-        f"best of {args.repeat} runs"
+        f"{clock} times, best of {args.repeat} runs"
     )
     results = {}
     for name, make in (

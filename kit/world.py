@@ -500,7 +500,7 @@ class PolygonWorld:
     frequency = 40e3
     #: Above this many surfaces, each fan first drops the surfaces out of its
     #: wedge (fewer ray-segment tests; not worth its own cost in small rooms).
-    cull_above = 48
+    cull_above = 200
 
     def __init__(
         self,

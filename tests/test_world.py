@@ -575,7 +575,7 @@ def test_world_cast_meets_the_nearest_front_face(x, y, bearing, boxes):
 
 def test_cast_takes_any_angles_in_a_large_world():
     world = PolygonWorld(ROOM, [Obstacle(circle((10, 3), 1, sides=64))])
-    assert len(world.segments()) > world.cull_above
+    world.cull_above = 10  # a "large" world, for this test
     angles = np.array([0.0, math.pi, 0.5, -2.0])  # not a fan: no cull
     t, _ = world.cast(5.0, 3.0, angles)
     # The pillar's vertex (9, 3), the wall x = 0, the walls y = 6 and y = 0.
