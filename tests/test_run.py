@@ -194,9 +194,18 @@ def _paper_run(name):
     return sim.run(ks.load(ROOT / "scenarios" / f"{name}.yaml"))
 
 
+def _assert_clear_of_walls(r):
+    segs = np.asarray(r.scenario.world.segments())
+    cell = r.scenario.grid.cell
+    for _, x, y, _, _ in r.trajectory:
+        assert sim._path_clear(segs, (x, y), (x, y), 0.5 * cell - 1e-9)
+
+
 @pytest.mark.slow
 def test_divided_room_meets_its_targets():
-    m = _paper_run("divided_room").metrics
+    r = _paper_run("divided_room")
+    _assert_clear_of_walls(r)
+    m = r.metrics
     assert m["scans"] == 1 and m["scan_ends"] == ["repeat"]
     assert m["occupied_f1"] >= 0.8
     assert m["coverage"] >= 0.8
@@ -205,6 +214,7 @@ def test_divided_room_meets_its_targets():
 @pytest.mark.slow
 def test_cluttered_room_meets_its_targets():
     r = _paper_run("cluttered_room")
+    _assert_clear_of_walls(r)
     m = r.metrics
     assert m["scans"] == 4
     assert m["scan_ends"][-1] in ("stop", "repeat")

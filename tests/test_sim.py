@@ -416,3 +416,24 @@ def test_an_echo_during_the_burst_is_logged_before_its_end():
     ]
     assert t - reading.t == ticks(1.5e-3)
     assert reading.range == pytest.approx(0.1, abs=0.01)
+
+
+class ProtocolOnly:
+    """Exposes exactly the Rig protocol of a rig, nothing else."""
+
+    def __init__(self, rig):
+        self.env = rig.env
+        for name in ("pose", "pan_to", "tilt_to", "ping", "move", "turn", "close"):
+            setattr(self, name, getattr(rig, name))
+
+
+def test_controller_uses_only_the_rig_protocol():
+    plan = sim.ScanPlan(scans=[(1.1, 1.5, 0.0)], **PLAN)
+    env, rig = make_rig(BoxWorld(), pose=plan.scans[0])
+    only = ProtocolOnly(rig)
+    assert isinstance(only, Rig)
+    grid = StandInGrid()
+    proc = env.process(sim.controller(only, grid, nn1_standin, choose, plan))
+    env.run(until=proc)
+    assert [e for _, e in proc.value.scan_ends] == ["repeat"]
+    assert len(rig.readings) == 6 * len(proc.value.positions)
