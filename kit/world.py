@@ -878,7 +878,8 @@ class PolygonWorld:
 
             ax.legend(
                 handles=[Patch(color=c, label=n) for n, c in colours.items()],
-                loc="upper right",
+                loc="upper left",
+                bbox_to_anchor=(1.01, 1.0),
                 fontsize="small",
             )
         xmin, ymin, xmax, ymax = self.bounds()
