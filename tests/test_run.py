@@ -251,3 +251,14 @@ def test_progress_bar_shows_scan_time_and_readings(capsys):
 def test_not_a_terminal_means_no_progress_bar(tmp_path, capsys):
     assert main(["run", str(TINY), "--out", str(tmp_path / "o")]) == 0
     assert "scan 1 of 1" not in capsys.readouterr().err
+
+
+def test_seed_and_realtime_options(tmp_path):
+    out = tmp_path / "rt"
+    assert main(["run", str(TINY), "--out", str(out), "--quiet", "--seed", "5",
+                 "--realtime", "0.001"]) == 0  # fmt: skip
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["seed"] == 5
+    # Paced: at least 1 ms of wall clock per simulated second.
+    assert m["wall_time_s"] >= 0.001 * m["sim_time_s"]
+    assert m["realtime_factor"] <= 1000
