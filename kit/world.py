@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -109,6 +110,11 @@ class World(Protocol):
         """``(xmin, ymin, xmax, ymax)`` of the world."""
 
 
+def _real(value) -> bool:
+    """A real number (an int, float or NumPy scalar), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class Material:
     """A surface material.
@@ -126,9 +132,7 @@ class Material:
 
     def __post_init__(self):
         angle = self.critical_angle
-        if not (
-            isinstance(angle, int | float) and 0.0 < float(angle) <= math.pi / 2 + 1e-12
-        ):
+        if not (_real(angle) and 0.0 < float(angle) <= math.pi / 2 + 1e-12):
             raise KitError(
                 f"material {self.name!r}: critical_angle must be in (0, 90] deg, "
                 f"got {angle!r} rad"
@@ -191,9 +195,7 @@ class Obstacle:
     def __post_init__(self):
         what = f"obstacle {self.name!r}" if self.name else "obstacle"
         object.__setattr__(self, "polygon", _polygon(self.polygon, what))
-        if self.height is not None and not (
-            isinstance(self.height, int | float) and self.height > 0
-        ):
+        if self.height is not None and not (_real(self.height) and self.height > 0):
             raise KitError(f"{what}: height must be > 0 m, got {self.height!r}")
 
 
@@ -513,7 +515,7 @@ class PolygonWorld:
         sensor: Sensor = _DEFAULT_SENSOR,
     ):
         self.boundary = _polygon(boundary, "room boundary")
-        if not (isinstance(height, int | float) and height > 0):
+        if not (_real(height) and height > 0):
             raise KitError(f"room height must be > 0 m, got {height!r}")
         self.height = float(height)
         self.sensor = sensor

@@ -384,10 +384,18 @@ def test_a_scenario_material_overrides_and_adds():
     assert world.echo(17.0, 3.0, math.radians(30)) is None
 
 
-@pytest.mark.parametrize("angle", [0.0, -0.1, math.radians(91), float("nan"), "x"])
+@pytest.mark.parametrize(
+    "angle", [0.0, -0.1, math.radians(91), float("nan"), "x", True, None]
+)
 def test_bad_critical_angles_are_refused(angle):
     with pytest.raises(KitError, match="critical_angle"):
         Material("foam", angle)
+
+
+def test_numpy_numbers_are_accepted():
+    assert Material("foam", np.float32(0.5)).critical_angle == np.float32(0.5)
+    world = PolygonWorld(ROOM, [Obstacle(rect(1, 1, 1, 1), height=np.float64(0.5))])
+    assert world.echo(16.0, 3.0, 0.0) == counter(4.0)
 
 
 def test_unknown_material_names_the_obstacle():
