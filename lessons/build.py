@@ -1244,6 +1244,12 @@ for t, what in log:
 | pan and tilt | stepper motors M2 and M1 | sec. 3 |
 | readings per cone | 2, averaged | sec. 3-3 |
 
+> **Paper note (the pan angles).** Readings are kept "when the angle between the
+> acoustic axis and the horizontal is 0°, 90° and +180° of the motor M2" (sec. 3-3).
+> The kit reads M2 at 0°, 90°, 180° as right, ahead and left of the robot, so a
+> beam's world bearing is heading + pan - 90°; M1 tilts. Each cone is read twice
+> and the two ranges averaged.
+
 > **Paper note (the steppers' speed).** The paper gives no step angle or rate; the
 > kit's scenario files use 1.8° steps (a 200-step motor) at 200 steps/s, so a 90°
 > pan takes 50 steps, 0.25 s.
