@@ -23,8 +23,11 @@ The echo model of :meth:`PolygonWorld.echo`
 2. **Nearest surface.**  Each ray stops at the first surface it meets.  A
    surface is met only where the ray's height ``z = sensor.height + t tan(tilt)``
    lies between the floor and the surface's top: an object lower than the beam
-   at its distance is passed over (walls are as tall as the room).  A ray that
-   reaches the floor (``z < 0``) or goes over every surface is lost.
+   at its distance is passed over (walls are as tall as the room).  Only a
+   surface's front (its free side) is met.  A tilted ray can also end on the
+   floor, the ceiling or the top of an obstacle lower than the sensor
+   (horizontal surfaces: incidence ``90 deg - |tilt|``; floor and ceiling of
+   the walls' material).  A ray that meets nothing is lost.
 3. **Specular dropout.**  The ray returns only if its incidence angle to the
    surface normal (in 3-D, so tilting the beam adds to it) is below the
    surface material's critical angle (``smooth`` 22.5 deg, the value Webots
@@ -36,10 +39,13 @@ The echo model of :meth:`PolygonWorld.echo`
    the corner lies within half a ray spacing of the ray's direction (the
    corner is in that ray's share of the beam) or the ray lands within one
    wavelength of it (``c / frequency``, 8.6 mm at 40 kHz, the transducers'
-   resonance, sec. 3-1); it returns at the corner's distance.  A tilted beam is
-   sent back tilted the other way, so the corner returns only while
-   ``|tilt|`` is below its material's critical angle.
-5. **The echo** is the nearest returning ray.
+   resonance, sec. 3-1); it returns at the corner's distance.  A corner is as
+   tall as the lower of its two surfaces and, like them, is met only where
+   the beam's height is on it.  A tilted beam is sent back tilted the other
+   way, so the corner returns only while ``|tilt|`` is below its material's
+   critical angle.
+5. **The echo** is the nearest returning ray; its range is along the beam
+   (the horizontal distance over ``cos(tilt)``).
 6. **Noise, counter, limits.**  Gaussian range noise of standard deviation
    ``sensor.noise`` (1 cm: two readings of one target differ by less than 5 cm,
    sec. 3-3); then the counter of eqs. (1)-(3) quantises the range
