@@ -498,9 +498,11 @@ class PolygonWorld:
     Notes
     -----
     At construction the surfaces are split where polygons touch or cross, the
-    parts hidden inside another solid (or outside the room) are dropped, and
-    the concave corners found; the segment arrays the ray caster needs are
-    precomputed.  See the module's docstring for the echo model.
+    parts outside the room or inside an obstacle at least as tall as them are
+    dropped (the wall behind a low box stays: it shows above the box), and the
+    concave corners found; the segment arrays the ray caster needs are
+    precomputed.  Obstacles may touch the walls and each other, or overlap.
+    See the module's docstring for the echo model.
     """
 
     #: Transducers' resonance, Hz (sec. 3-1): one wavelength is the corner's
