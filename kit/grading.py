@@ -461,6 +461,11 @@ def _timeout(config) -> float:
     return value
 
 
+def _id(item) -> str:
+    """The test's path and name (with its class, if any): an argument for pytest."""
+    return "::".join([str(item.path), *item.nodeid.split("::")[1:]])
+
+
 def _lesson_of(item) -> str:
     return Path(item.path).parent.name
 
@@ -489,7 +494,7 @@ def pytest_collection_finish(session):
             session.config,
             {
                 "type": "item",
-                "id": f"{item.path}::{item.name}",
+                "id": _id(item),
                 "lesson": _lesson_of(item),
                 "name": item.name,
                 "max": _points_of(item),
@@ -531,10 +536,10 @@ def _disarm(previous) -> None:
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    _write(item.config, {"type": "start", "id": f"{item.path}::{item.name}"})
+    _write(item.config, {"type": "start", "id": _id(item)})
     item.stash[_RECORD] = {
         "type": "test",
-        "id": f"{item.path}::{item.name}",
+        "id": _id(item),
         "lesson": _lesson_of(item),
         "name": item.name,
         "max": _points_of(item),

@@ -236,3 +236,26 @@ def test_grade_results_and_table(graded):
     ).table()
     assert table.splitlines()[0].split() == ["student", "01", "05", "total"]
     assert table.splitlines()[2].split() == ["bob", "8/12", "1/8", "9/20"]
+
+
+def test_endless_import_and_class_tests(tmp_path):
+    """An exercise that never finishes importing costs its lesson's tests, each
+    with a hint; graders may be classes; no pytest.ini is needed."""
+    lesson = tmp_path / "01_loop"
+    lesson.mkdir()
+    (lesson / "exercise.py").write_text("while True:\n    pass\n")
+    (lesson / "test_01_loop.py").write_text(
+        "import pytest\n\n\n"
+        "class TestLoop:\n"
+        "    @pytest.mark.points(2)\n"
+        "    def test_a(self, ex):\n"
+        "        assert ex\n\n"
+        "    def test_b(self, ex):\n"
+        "        assert ex\n"
+    )
+    records = grading.run_graders(tmp_path, [lesson], timeout=1)
+    assert [(r["name"], r["max"], r["points"]) for r in records] == [
+        ("test_a", 2, 0),
+        ("test_b", 1, 0),
+    ]
+    assert all("takes too long" in r["message"] for r in records)
