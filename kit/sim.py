@@ -854,6 +854,7 @@ def run(
     seed: int | None = None,
     realtime: float | None = None,
     progress: Callable[[dict], None] | None = None,
+    rig: Callable[[simpy.Environment, ScanPlan], object] | None = None,
 ) -> RunResult:
     """Simulate a scenario: the rig, NN1's navigation, the map, NN2's classes.
 
@@ -871,6 +872,11 @@ def run(
         Called with a dict (``scan`` 1-based, ``scans``, ``scan_done``,
         ``sim_time_s``, ``readings``) after each position and at the end of
         each scan (``scan_done`` True).
+    rig : callable, optional
+        ``rig(env, plan)`` makes the rig to drive instead of the simulated
+        one (a :class:`kit.rig.Rig` with ``log``, ``readings`` and ``place``,
+        such as :class:`kit.rig.serial.SerialRig`).  The caller closes a rig it
+        made; ``run`` closes only the :class:`SimRig` it makes itself.
 
     Returns
     -------
@@ -893,15 +899,19 @@ def run(
     grid = OccupancyGrid(cols, rows, float(cell), **dict(scenario.model))
     truth = km.rasterize(scenario.world, cols, rows, float(cell))
     env = make_env(realtime)
-    rig = SimRig(
-        env,
-        scenario.world,
-        scenario.sensor,
-        scenario.robot,
-        pose=plan.scans[0],
-        rng=rng,
-        clearance=0.5 * float(cell),
-    )
+    own_rig = rig is None
+    if own_rig:
+        rig = SimRig(
+            env,
+            scenario.world,
+            scenario.sensor,
+            scenario.robot,
+            pose=plan.scans[0],
+            rng=rng,
+            clearance=0.5 * float(cell),
+        )
+    else:
+        rig = rig(env, plan)
     nn1 = nets.load_nn1()
     scan_metrics: list[dict] = []
     trace = Trace()
@@ -935,8 +945,11 @@ def run(
             trace=trace,
         )
     )
-    env.run(until=proc)
-    rig.close()
+    try:
+        env.run(until=proc)
+    finally:
+        if own_rig:
+            rig.close()
     n_sim_events = sim_events(env)
     sim_s = env.now / US
     nn2 = nets.load_nn2()

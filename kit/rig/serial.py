@@ -36,6 +36,14 @@ from kit.rig import Reading, ticks
 from kit.rig import protocol as pr
 from kit.sensor import Sensor
 
+try:  # a pulled cable can fail in termios (tcdrain) rather than in pyserial
+    from termios import error as _TermiosError
+except ImportError:  # not POSIX
+    _TermiosError = OSError
+
+#: What a port that vanished raises.
+PORT_ERRORS = (serial.SerialException, OSError, _TermiosError)
+
 __all__ = ["SerialRig", "DeviceInfo", "open_port", "prompt_operator", "trust_operator"]
 
 HALF_PI = 0.5 * math.pi
@@ -246,7 +254,7 @@ class SerialRig:
         try:
             self.ser.write(line)
             self.ser.flush()
-        except (serial.SerialException, OSError) as err:
+        except PORT_ERRORS as err:
             raise KitError(
                 f"{self.port}: the device vanished while sending {what} ({err}); "
                 "check the cable"
@@ -262,7 +270,7 @@ class SerialRig:
                 return None
             try:  # the port's own timeout (20 ms) bounds each read
                 data = self.ser.read(max(1, self.ser.in_waiting))
-            except (serial.SerialException, OSError, TypeError) as err:
+            except (*PORT_ERRORS, TypeError) as err:
                 raise KitError(
                     f"{self.port}: the device vanished while waiting for the reply "
                     f"to {what} ({err}); check the cable and the power"
@@ -282,7 +290,7 @@ class SerialRig:
         self._pending = []
         try:
             self.ser.reset_input_buffer()
-        except (serial.SerialException, OSError, AttributeError):
+        except (*PORT_ERRORS, AttributeError):
             pass
         deadline = time.monotonic() + seconds
         version = None
@@ -546,7 +554,7 @@ class SerialRig:
     def _close_port(self) -> None:
         try:
             self.ser.close()
-        except (serial.SerialException, OSError):
+        except PORT_ERRORS:
             pass
 
     def __enter__(self):

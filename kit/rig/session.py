@@ -13,7 +13,6 @@ left), so a complete log gives the run's map back and a cut one the map so far.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from dataclasses import asdict
@@ -244,23 +243,13 @@ def run_rig(
     session log is closed with the reason and the :class:`KitError` goes on:
     :func:`replay` turns the log into the map so far.
     """
-    from kit import __version__, nets, sim
-    from kit import metrics as km
-    from kit.grid import OccupancyGrid
+    from kit import sim
     from kit.rig.serial import SerialRig
 
-    wall0 = time.perf_counter()
-    plan = sim.plan_of(scenario)
-    g = scenario.grid
-    grid = OccupancyGrid(
-        int(g.cols), int(g.rows), float(g.cell), **dict(scenario.model)
-    )
-    truth = km.rasterize(scenario.world, int(g.cols), int(g.rows), float(g.cell))
-    nn1 = nets.load_nn1()
-    env = sim.make_env(None)
-    log = sim.EventLog()
     session = SessionLog(session_path, header_of(scenario, port=port))
-    try:
+    made: list[SerialRig] = []
+
+    def make_rig(env, plan):
         rig = SerialRig(
             env,
             port,
@@ -274,81 +263,28 @@ def run_rig(
             baudrate=baudrate,
             operator=operator,
             serial_port=serial_port,
-            log=log,
+            log=sim.EventLog(),
         )
-    except BaseException as err:
-        session.close(f"error: {err}")
-        raise
-    session.event("device", **rig.device.to_dict())
-    scan_metrics: list[dict] = []
-    trace = sim.Trace()
+        made.append(rig)
+        session.event("device", **rig.device.to_dict())
+        return rig
 
-    def report(k, done=False):
-        if progress is not None:
-            progress(
-                {
-                    "scan": k + 1,
-                    "scans": len(plan.scans),
-                    "scan_done": done,
-                    "sim_time_s": env.now / 1e6,
-                    "readings": len(rig.readings),
-                }
-            )
+    def release():
+        for rig in made:  # the session log is closed below, with the reason
+            rig.session = None
+            rig.close()
 
-    def scan_end(k):
-        scan_metrics.append(dict(km.evaluate(grid, truth)))
-        report(k, True)
-
-    trace.on_scan_end = scan_end
-    trace.on_position = report
-    proc = env.process(
-        sim.controller(
-            rig, grid, nn1, nets.choose_direction, plan, place=rig.place, trace=trace
-        )
-    )
     try:
-        env.run(until=proc)
+        result = sim.run(scenario, progress=progress, rig=make_rig)
     except BaseException as err:
-        rig.session = None
-        rig.close()
+        release()
         session.close(f"error: {err}")
         raise
-    rig.session = None
-    rig.close()
+    release()
     session.close("done")
-    classes = sim._nn2_classes(nets.load_nn2(), grid)
-    wall_s = time.perf_counter() - wall0
-    metrics = {k: sim._plain(v) for k, v in km.evaluate(grid, truth).items()}
-    metrics.update(
-        readings=len(rig.readings),
-        events=len(log),
-        scans=len(trace.scan_ends),
-        scan_ends=[e for _, e in trace.scan_ends],
-        positions=len(trace.positions),
-        safety_overrides=trace.overrides,
-        blocked_moves=trace.blocked,
-        reached_stop=trace.reached_stop,
-        timed_out=trace.timed_out,
-        scan_coverage=[sim._plain(s.get("coverage")) for s in scan_metrics],
-        scan_occupied_f1=[sim._plain(s.get("occupied_f1")) for s in scan_metrics],
-        sim_time_s=env.now / 1e6,
-        wall_time_s=wall_s,
-        realtime_factor=(env.now / 1e6 / wall_s) if wall_s > 0 else math.inf,
-        seed=int(scenario.seed),
-        kit_version=__version__,
+    rig = made[0]
+    result.metrics.update(
         rig={"port": port, **rig.device.to_dict(), **rig.stats},
         session=str(session.path),
     )
-    traj = np.array(trace.trajectory, dtype=float).reshape(-1, 5)
-    return sim.RunResult(
-        scenario=scenario,
-        grid=grid,
-        classes=classes,
-        truth=truth,
-        trajectory=traj,
-        events=log,
-        readings=rig.readings,
-        metrics=metrics,
-        scan_metrics=scan_metrics,
-        trace=trace,
-    )
+    return result
