@@ -4,7 +4,7 @@ reference (fast mode), and the notebooks are committed without outputs."""
 
 import ast
 import importlib
-import inspect
+import importlib.util
 import json
 import os
 import subprocess
@@ -116,12 +116,9 @@ def test_notebooks_have_no_outputs(path):
 
 
 def test_notebooks_are_built_by_build_py():
-    sys.path.insert(0, str(LESSONS))
-    try:
-        build = importlib.import_module("build")
-    finally:
-        sys.path.remove(str(LESSONS))
-    assert inspect.getsourcefile(build) == str(LESSONS / "build.py")
+    spec = importlib.util.spec_from_file_location("lessons_build", LESSONS / "build.py")
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
     assert sorted(build.LESSONS) == [p.parent.name for p in NOTEBOOKS]
     assert build.build(check=True) == []
 
