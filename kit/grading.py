@@ -147,7 +147,7 @@ def _copy(x):
 
 def _mismatch(got, want, rtol, atol) -> str | None:
     """Why ``got`` does not match ``want``, or None when it does."""
-    if want is None or isinstance(want, (str, bool)):
+    if want is None or isinstance(want, (str, bytes, bool)):
         return None if got == want else f"you returned {_short(got)}, not {want!r}"
     if isinstance(want, (list, tuple)) and any(
         isinstance(w, (str, slice)) for w in want

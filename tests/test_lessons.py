@@ -43,8 +43,7 @@ def _grade(tmp_path, reference):
 
 
 def test_lessons_are_complete():
-    # Lesson 10 (the lab) comes with the lab's own issue.
-    assert [f.name[:2] for f in FOLDERS] == [f"{n:02d}" for n in range(10)]
+    assert [f.name[:2] for f in FOLDERS] == [f"{n:02d}" for n in range(11)]
     for folder in FOLDERS:
         assert (folder / "lesson.ipynb").is_file(), folder
         assert (folder / "exercise.py").is_file(), folder
