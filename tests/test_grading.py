@@ -152,7 +152,7 @@ def graded(tmp_path_factory):
         "--lesson",
         "05",
         "--timeout",
-        "1",
+        "3",
         "--out",
         str(out),
         "--no-progress",
@@ -202,7 +202,7 @@ def test_grade_partly_correct(graded):
     ("student", "lesson", "words", "n"),
     [
         ("carol", L01, "has a syntax error (line 6)", 10),
-        ("dave", L01, "speed_of_sound() took longer than 1 s", 2),
+        ("dave", L01, "speed_of_sound() took longer than 3 s", 2),
         ("erin", L05, "raised RuntimeError: this file is not finished", 5),
         ("frank", L01, "counter_counts() called sys.exit()", 3),
         ("frank", L05, "calls sys.exit() (or exit()) when imported", 5),

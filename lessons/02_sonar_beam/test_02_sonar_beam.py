@@ -186,7 +186,7 @@ def test_products(ex, beam, omega, data):
         eps,
         rmin,
         omega,
-        hint="eq. (4): PE(x, y) = PE(delta) * PE(theta)",
+        hint="eq. (4): PE(x, y) = PE(delta) * PE(theta) (check those two first)",
     )
     agree(
         ex.p_occupied,
@@ -196,7 +196,7 @@ def test_products(ex, beam, omega, data):
         r,
         eps,
         omega,
-        hint="eq. (7): PO(x, y) = PO(delta) * PO(theta)",
+        hint="eq. (7): PO(x, y) = PO(delta) * PO(theta) (check those two first)",
     )
 
 
