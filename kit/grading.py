@@ -428,6 +428,7 @@ def pytest_configure(config):
             database=None,
             deadline=None,
             max_examples=40,
+            report_multiple_bugs=False,  # one failure, so one hint
             suppress_health_check=[HealthCheck.too_slow],
             phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink],
         )
