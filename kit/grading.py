@@ -589,6 +589,8 @@ def hint_for(exc: BaseException, timeout: float = DEFAULT_TIMEOUT) -> str:
     >>> hint_for(GradeFailure("PE must be 1 at Rmin"))
     'PE must be 1 at Rmin'
     """
+    while isinstance(exc, BaseExceptionGroup) and exc.exceptions:
+        exc = exc.exceptions[0]
     where = _student_frame(exc)
     fn = f"{where[0]}()" if where else "your code"
     if isinstance(exc, (GradeFailure, ExerciseError)):
