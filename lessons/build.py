@@ -155,6 +155,32 @@ How each lesson works:
 %% code
 from exercise import certainty  # your function (the kit's with KIT_GRADE=reference)
 %% md
+## The rig, seen from above
+
+At each position the sensor is panned by M2 to 0°, 90° and 180°: right, ahead and
+left of the robot (sec. 3-3). Each cone is about 30° wide in the plane (sec. 4); the
+three arcs are what NN1 reads to decide where to go (lesson 07).
+%% code
+from matplotlib.patches import Rectangle, Wedge
+
+fig, ax = plt.subplots(figsize=(5, 4.5))
+heading = np.pi / 2                     # the robot faces up the page
+for pan, name, colour in ((0, "right (0 deg)", "tab:orange"),
+                          (np.pi / 2, "ahead (90 deg)", "tab:green"),
+                          (np.pi, "left (180 deg)", "tab:purple")):
+    bearing = np.degrees(heading + pan - np.pi / 2)
+    ax.add_patch(Wedge((0, 0), 2.0, bearing - 15, bearing + 15, alpha=0.35,
+                       color=colour, label=f"M2 at {name}"))
+ax.add_patch(Rectangle((-0.25, -0.35), 0.5, 0.6, color="grey"))
+ax.plot(0, 0, "ko")
+ax.annotate("", (0, 0.55), (0, 0.05), arrowprops={"arrowstyle": "->", "lw": 2})
+ax.set_xlim(-2.3, 2.3)
+ax.set_ylim(-0.8, 2.3)
+ax.set_aspect("equal")
+ax.legend(loc="upper left", fontsize=7)
+ax.set_title("three cones per position, each read twice")
+plt.show()
+%% md
 ## The room the robot maps
 
 The paper's two runs map rooms of 75 × 45 cells, 0.65 ft (0.19812 m) on a side. The
