@@ -579,10 +579,12 @@ class _Checker:
 
     # -- messages
     def line_of(self, path: str) -> int | None:
+        """Line of ``path``, else of the nearest enclosing field that has one."""
         while path:
             if path in self.lines:
                 return self.lines[path]
-            path = re.sub(r"(\[\d+\]|\.[^.\[\]]*|^[^.\[\]]*)$", "", path)
+            parent = re.sub(r"(\[\d+\]|\.[^.\[\]]*|^[^.\[\]]*)$", "", path)
+            path = parent if parent != path else path[:-1]
         return None
 
     def error(self, path: str, message: str) -> None:
@@ -1114,7 +1116,8 @@ class _Checker:
         pan_step = self.number(
             r, "pan_step", "robot", d["pan_step"], lo=0, hi=90, lo_open=True, unit="deg"
         )
-        if abs(90 / pan_step - round(90 / pan_step)) > 1e-6:
+        ratio = 90 / pan_step
+        if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-6:
             self.error(
                 "robot.pan_step",
                 f"{pan_step:g} deg does not divide 90 deg: the pan motor could not "

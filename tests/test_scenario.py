@@ -177,6 +177,14 @@ def test_deep_nesting_is_an_error_not_a_crash(tmp_path):
     assert len(problems) == 1 and str(path) in problems[0]
 
 
+def test_odd_keys_are_reported_not_looped_on(tmp_path):
+    path = tmp_path / "odd.yaml"
+    path.write_text('"a]": 1\ngrid: {"x[": 2, "": 3}\n')
+    problems = ks.validate(path)
+    assert [p.split(": ")[1] for p in problems] == ["a]", "grid.x[", "grid."]
+    assert [p.split(": ")[0] for p in problems] == [f"{path}:{n}" for n in (1, 2, 2)]
+
+
 def test_from_dict_names_its_source_and_gives_no_line():
     with pytest.raises(KitError) as err:
         ks.from_dict({"grid": {"cols": -3}}, source="lesson 2")
@@ -197,8 +205,13 @@ _json = st.recursive(
     ),
     max_leaves=12,
 )
+_FIELDS = sorted(
+    {k for d in ks.DEFAULTS.values() if isinstance(d, dict) for k in d}
+    | {"boundary", "obstacles", "polygon", "rect", "circle", "start", "heading"}
+)
+_fields = st.dictionaries(st.sampled_from(_FIELDS), _json, max_size=4)
 _sections = st.dictionaries(
-    st.sampled_from(list(ks.SECTIONS) + ["rows", "scans"]), _json, max_size=5
+    st.sampled_from(list(ks.SECTIONS) + ["rows", "scans"]), _json | _fields, max_size=5
 )
 
 
@@ -305,6 +318,17 @@ def test_wall_following_goes_round_the_whole_divided_room():
     between = (cycle[:, 0] > x0 - 1) & (cycle[:, 0] < x1 + 1)
     assert np.any(between & (cycle[:, 1] < part[:, 1].min()))
     assert np.any(between & (cycle[:, 1] > part[:, 1].max()))
+
+
+def test_the_simulated_rig_maps_the_divided_room_in_one_full_scan():
+    # The paper's claim for its first run (sec. 8), with the whole simulator.
+    from kit import sim
+
+    result = sim.run(ROOT / "scenarios" / "divided_room.yaml")
+    assert result.metrics["scan_ends"] == ["repeat"]
+    assert result.metrics["coverage"] >= 0.95
+    xy = result.trajectory[:, 1:3] / result.scenario.grid.cell
+    assert xy[:, 0].min() < 5 and xy[:, 0].max() > 70
 
 
 # --- defaults and units ----------------------------------------------------------
