@@ -1438,6 +1438,15 @@ print(f"with your dilate: precision {precision:.3f}, recall {recall:.3f}")
 for name, value in metrics.evaluate(run.grid, truth).items():
     print(f"  {name:15s} {value:.4g}")
 %% md
+> **Paper note (the cone of the shipped rooms).** The paper's model uses a cone
+> "of about 30°" (sec. 4) and gives no value for ε. With ω = 30° the divided room's
+> outer walls fade: the robot follows them 2.5 cells away, each wall cell beside its
+> path lies in the probably-empty region of some twenty *ahead* cones (whose echoes
+> come from the far wall, the smooth wall beside the path returning nothing at that
+> incidence) and in the occupied band of one side cone, so eq (13) drives it empty
+> (occupied F1 0.76). The shipped paper rooms therefore use the aperture of sec. 2,
+> ω = 20°, and ε = 0.3 m (F1 0.82); change `model:` in the scenario file to compare.
+
 ## The thresholds, felt
 
 Replay the run's readings into fresh grids with other hysteresis thresholds and
