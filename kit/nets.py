@@ -921,47 +921,12 @@ class NN1(Backprop):
     Inputs are the certainty values in [0, 1] of the 4 cells on the arc of
     the ahead, left and right cones, in that order (0 when there is no echo
     within the safety distance); outputs are True where that way is
-    obstructed (Achour et al., sec. 5-1, Fig 5, Table 1).  The defaults are
-    the paper's: 12 hidden neurones before pruning, eta = K/I with K = 2,
-    lambda = 0.8.  :func:`train_nn1` trains and prunes it, :func:`load_nn1`
-    gives the shipped one, :func:`choose_direction` turns its outputs into a
-    move.
+    obstructed (Achour et al., sec. 5-1, Fig 5, Table 1).  It takes the
+    parameters of :class:`Backprop` with the same defaults, the paper's: 12
+    hidden neurones before pruning, eta = K/I with K = 2, lambda = 0.8.
+    :func:`train_nn1` trains and prunes it, :func:`load_nn1` gives the shipped
+    one, :func:`choose_direction` turns its outputs into a move.
     """
-
-    def __init__(
-        self,
-        n_hidden=12,
-        *,
-        eta_hidden=None,
-        eta_output=None,
-        k=2.0,
-        lam=0.8,
-        e0=1e-4,
-        eg0=1e-3,
-        max_epochs=2000,
-        alpha=0.0,
-        w0=1.0,
-        init_range=0.5,
-        warm_start=False,
-        verbose=0,
-        random_state=0,
-    ):
-        super().__init__(
-            n_hidden,
-            eta_hidden=eta_hidden,
-            eta_output=eta_output,
-            k=k,
-            lam=lam,
-            e0=e0,
-            eg0=eg0,
-            max_epochs=max_epochs,
-            alpha=alpha,
-            w0=w0,
-            init_range=init_range,
-            warm_start=warm_start,
-            verbose=verbose,
-            random_state=random_state,
-        )
 
     def _check_X(self, X, n_features=12):
         try:
