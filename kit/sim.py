@@ -41,6 +41,7 @@ import simpy
 import simpy.rt
 
 from kit.rig import US, Reading, Rig, ticks
+from kit.rig.serial import snap_heading  # the serial rig keeps the same poses
 from kit.sensor import Sensor
 
 __all__ = [
@@ -60,7 +61,6 @@ __all__ = [
 ]
 
 HALF_PI = 0.5 * math.pi
-TWO_PI = 2.0 * math.pi
 
 #: Pan angles (motor M2) of the three cones the paper keeps, rad (sec. 3-3).
 PAN = {"right": 0.0, "ahead": HALF_PI, "left": math.pi}
@@ -216,17 +216,6 @@ def _param(obj, name, default=None):
     if isinstance(obj, dict):
         return obj.get(name, default)
     return getattr(obj, name, default)
-
-
-def _snap_heading(h: float) -> float:
-    """Heading in [0, 2 pi), snapped to a multiple of pi/2 when within 1e-9."""
-    h = math.fmod(h, TWO_PI)
-    if h < 0:
-        h += TWO_PI
-    q = round(h / HALF_PI)
-    if abs(h - q * HALF_PI) < 1e-9:
-        h = (q % 4) * HALF_PI
-    return h
 
 
 class _Walls:
@@ -390,7 +379,7 @@ class SimRig:
             TILT_STEP,
         )
         self._x, self._y = float(pose[0]), float(pose[1])
-        self._h = _snap_heading(float(pose[2]))
+        self._h = snap_heading(float(pose[2]))
         s = self.sensor
         self._period = ticks(s.period)
         self._burst_t = ticks(s.burst)
@@ -531,13 +520,13 @@ class SimRig:
     def turn(self, angle: float):
         """Turn the base in place by ``angle`` rad (90 deg in ``turn_time``)."""
         yield self.env.timeout(ticks(self.turn_time * abs(angle) / HALF_PI))
-        self._h = _snap_heading(self._h + angle)
+        self._h = snap_heading(self._h + angle)
         self.log.append(self.env.now, TURN, angle, self._h)
         return True
 
     def place(self, x: float, y: float, heading: float):
         """The operator sets the robot down at ``(x, y, heading)`` (no time)."""
-        self._x, self._y, self._h = float(x), float(y), _snap_heading(heading)
+        self._x, self._y, self._h = float(x), float(y), snap_heading(heading)
         self.log.append(self.env.now, PLACE, self._x, self._y)
         return
         yield  # a generator, like the other actions

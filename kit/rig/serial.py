@@ -63,7 +63,8 @@ _NAMES = {
 def snap_heading(h: float) -> float:
     """Heading in [0, 2 pi), snapped to a multiple of pi/2 when within 1e-9.
 
-    The same rule as the simulated rig's, so both keep identical poses.
+    The simulated rig (:class:`kit.sim.SimRig`) and the emulator use it too, so
+    all three keep identical poses.
 
     >>> snap_heading(-math.pi / 2) == 1.5 * math.pi
     True
