@@ -620,35 +620,14 @@ class _Checker:
                     f"unknown key {str(key)!r}{hint} (known: {', '.join(allowed)})",
                 )
 
-    def number(
-        self,
-        data,
-        key,
-        path,
-        default,
-        *,
-        integer=False,
-        lo=None,
-        hi=None,
-        lo_open=False,
-        hi_open=False,
-        unit="",
-    ):
+    def number(self, data, key, path, default, **limits):
+        """The number ``data[key]`` (``default`` if absent), checked by
+        :meth:`check_number` with its keyword ``limits``."""
         value = data.get(key, _MISSING)
         if value is _MISSING or (value is None and default is not None):
             return default
         sub = f"{path}.{key}" if path else key
-        return self.check_number(
-            value,
-            sub,
-            default,
-            integer=integer,
-            lo=lo,
-            hi=hi,
-            lo_open=lo_open,
-            hi_open=hi_open,
-            unit=unit,
-        )
+        return self.check_number(value, sub, default, **limits)
 
     def check_number(
         self,
