@@ -13,12 +13,18 @@ import argparse
 import importlib
 import os
 import sys
+from pathlib import Path
 
 from kit import __version__
 from kit.errors import KitError
 
 #: Modules of ``kit.cli`` that define sub-commands, in the order ``--help`` lists them.
 COMMANDS: list[str] = ["run", "grade", "scenario", "rig", "train"]
+
+
+def add_folder_option(parser, flag: str, help: str) -> None:
+    """Add the option ``flag DIR``: a folder (a Path), None when not given."""
+    parser.add_argument(flag, type=Path, default=None, metavar="DIR", help=help)
 
 
 def build_parser() -> argparse.ArgumentParser:

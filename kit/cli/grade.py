@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from kit import grading
+from kit.cli import add_folder_option
 
 
 def register(subparsers) -> None:
@@ -21,20 +22,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "lesson", help="lesson number or folder, e.g. 01 or 01_time_of_flight"
     )
-    p.add_argument(
-        "--lessons",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="the lessons folder (default: found from here)",
-    )
-    p.add_argument(
-        "--timeout",
-        type=float,
-        default=grading.DEFAULT_TIMEOUT,
-        metavar="S",
-        help="seconds per test (default %(default)g)",
-    )
+    add_folder_option(p, "--lessons", "the lessons folder (default: found from here)")
+    _add_timeout(p)
     p.add_argument(
         "--reference",
         action="store_true",
@@ -52,12 +41,8 @@ def register(subparsers) -> None:
         ),
     )
     g.add_argument("submissions", type=Path, metavar="SUBMISSIONS_DIR")
-    g.add_argument(
-        "--tests",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="instructor-only extra graders, in NN_topic/test_*.py folders",
+    add_folder_option(
+        g, "--tests", "instructor-only extra graders, in NN_topic/test_*.py folders"
     )
     g.add_argument(
         "--jobs",
@@ -66,12 +51,8 @@ def register(subparsers) -> None:
         metavar="N",
         help="students graded at once (default %(default)s)",
     )
-    g.add_argument(
-        "--lessons",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="the lessons folder with the graders (default: found from here)",
+    add_folder_option(
+        g, "--lessons", "the lessons folder with the graders (default: found from here)"
     )
     g.add_argument(
         "--lesson",
@@ -80,22 +61,24 @@ def register(subparsers) -> None:
         metavar="NN",
         help="grade only this lesson (repeatable)",
     )
-    g.add_argument(
+    _add_timeout(g)
+    add_folder_option(
+        g,
+        "--out",
+        "where to write grades.csv and results.json (default: SUBMISSIONS_DIR)",
+    )
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.set_defaults(func=_grade)
+
+
+def _add_timeout(p) -> None:
+    p.add_argument(
         "--timeout",
         type=float,
         default=grading.DEFAULT_TIMEOUT,
         metavar="S",
         help="seconds per test (default %(default)g)",
     )
-    g.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="where to write grades.csv and results.json (default: SUBMISSIONS_DIR)",
-    )
-    g.add_argument("--no-progress", action="store_true", help="no progress bar")
-    g.set_defaults(func=_grade)
 
 
 def _check(args: argparse.Namespace) -> int:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from kit.cli import add_folder_option
 from kit.errors import KitError
 
 
@@ -114,13 +115,7 @@ def register(subparsers) -> None:
         ),
     )
     replay.add_argument("session", type=Path, metavar="SESSION.jsonl")
-    replay.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="output folder (default: the session's folder)",
-    )
+    add_folder_option(replay, "--out", "output folder (default: the session's folder)")
     replay.set_defaults(func=cmd_replay)
 
 

@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from kit.cli import add_folder_option
 from kit.errors import KitError
 
 #: The marker file present while a run writes into its folder.
@@ -35,13 +36,7 @@ def register(subparsers) -> None:
         ),
     )
     p.add_argument("scenario", type=Path, metavar="SCENARIO", help="a scenario file")
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="output folder (default: runs/<scenario file stem>/)",
-    )
+    add_folder_option(p, "--out", "output folder (default: runs/<scenario file stem>/)")
     p.add_argument(
         "--seed",
         type=int,
