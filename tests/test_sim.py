@@ -59,6 +59,20 @@ def make_rig(world=None, pose=(1.0, 1.5, 0.0), **kw):
     return env, rig
 
 
+def ping_once(rig):
+    """One ping of a fresh rig: the time its process ends, and the reading."""
+    env = rig.env
+    log = []
+
+    def proc(env):
+        reading = yield from rig.ping()
+        log.append((env.now, reading))
+
+    env.process(proc(env))
+    env.run(until=ticks(1.0))
+    return log[0]
+
+
 def test_simrig_is_a_rig():
     _, rig = make_rig()
     assert isinstance(rig, Rig)
@@ -98,16 +112,8 @@ def test_no_echo_waits_for_range_max():
         def echo(self, *a, **k):
             return None
 
-    env, rig = make_rig(Silent())
-    log = []
-
-    def proc(env):
-        reading = yield from rig.ping()
-        log.append((env.now, reading))
-
-    env.process(proc(env))
-    env.run(until=ticks(1.0))
-    t, reading = log[0]
+    _, rig = make_rig(Silent())
+    t, reading = ping_once(rig)
     assert reading.range is None and reading.counts is None
     assert t - reading.t == ticks(2 * rig.sensor.range_max / rig.sensor.c)
     assert rig.log.count("silence") == 1
@@ -397,16 +403,8 @@ def test_an_echo_during_the_burst_is_logged_before_its_end():
         def echo(self, *a, **k):
             return 0.1  # 0.58 ms there and back, inside the 1.5 ms burst
 
-    env, rig = make_rig(Near())
-    log = []
-
-    def proc(env):
-        reading = yield from rig.ping()
-        log.append((env.now, reading))
-
-    env.process(proc(env))
-    env.run(until=ticks(1.0))
-    t, reading = log[0]
+    _, rig = make_rig(Near())
+    t, reading = ping_once(rig)
     assert rig.log.names() == ["emit", "echo", "burst"]
     ev = rig.log.arrays()
     assert list(ev["t"] - reading.t) == [
