@@ -659,24 +659,17 @@ class _Checker:
         if not math.isfinite(value):
             self.error(path, f"must be a finite number, got {value!r}")
             return default
-        u = f" {unit}" if unit else ""
-        if lo is not None and (value <= lo if lo_open else value < lo):
-            if hi is None:
-                rel = ">" if lo_open else ">="
-                self.error(path, f"must be {rel} {lo:g}{u}, got {value!r}")
+        below = lo is not None and (value <= lo if lo_open else value < lo)
+        above = hi is not None and (value >= hi if hi_open else value > hi)
+        if below or above:
+            if lo is not None and hi is not None:
+                bound = _span(lo, hi, lo_open, hi_open)
+            elif lo is not None:
+                bound = f"{'>' if lo_open else '>='} {lo:g}"
             else:
-                self.error(
-                    path, f"must be {_span(lo, hi, lo_open, hi_open)}{u}, got {value!r}"
-                )
-            return default
-        if hi is not None and (value >= hi if hi_open else value > hi):
-            if lo is None:
-                rel = "<" if hi_open else "<="
-                self.error(path, f"must be {rel} {hi:g}{u}, got {value!r}")
-            else:
-                self.error(
-                    path, f"must be {_span(lo, hi, lo_open, hi_open)}{u}, got {value!r}"
-                )
+                bound = f"{'<' if hi_open else '<='} {hi:g}"
+            u = f" {unit}" if unit else ""
+            self.error(path, f"must be {bound}{u}, got {value!r}")
             return default
         return value
 
