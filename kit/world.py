@@ -412,6 +412,130 @@ def _cast_front(x, y, dx, dy, ax, ay, ex, ey, mask, z=None, every=False):
 _ROWS = np.arange(1024)
 
 
+def _smallest_invertible() -> float:
+    """The smallest positive double whose reciprocal is finite."""
+    x = 1.0 / np.finfo(float).max
+    with np.errstate(divide="ignore", over="ignore"):
+        while np.isfinite(1.0 / np.nextafter(x, 0.0)):
+            x = np.nextafter(x, 0.0)
+        while not np.isfinite(1.0 / x):
+            x = np.nextafter(x, 1.0)
+    return float(x)
+
+
+# Below this, ``1 / denom`` overflows, and such a crossing never passes the
+# ``s`` test (``s`` is then infinite or nan): treating it as parallel changes
+# nothing, and keeps every quotient below finite.
+_D_MIN = _smallest_invertible()
+# ``s >= -_S_EPS`` and ``s <= 1 + _S_EPS`` on ``ns = -s``, and ``t > _T_MIN``,
+# written as the failing side of each test (exact for numbers that are not nan).
+_NS_HI = _S_EPS
+_NS_LO = float(np.nextafter(-(1.0 + _S_EPS), -np.inf))
+
+
+class _Fan:
+    """Preallocated arrays for casting ``R`` rays against all of a world's surfaces.
+
+    The same arithmetic as :func:`_cast_front`, operation for operation, so the
+    results are bit for bit the same, in about half the NumPy calls and without
+    allocating: every ``(m, R)`` array is filled in place (segments along the
+    rows, rays along the columns), the outer products are one BLAS call each
+    (a product of one factor is exact), a sentinel surface of zero length at
+    row 0 stands for "no surface" (so ``j = argmin - 1``, no ``where``), and the
+    wall mask is folded into the constant threshold of the ``t`` test.  One
+    instance serves one ray count; its arrays are overwritten by each call.
+    """
+
+    def __init__(self, world, rays):
+        m = len(world._ax) + 1
+        self.rays = rays
+        zero = np.zeros(1)
+        ax = np.concatenate([zero, world._ax])
+        ay = np.concatenate([zero, world._ay])
+        ex = np.concatenate([zero, world._ex])
+        ey = np.concatenate([zero, world._ey])
+        self.ax, self.ay = ax, ay
+        # buf[0] = [ey | wy], buf[1] = [ex | wx], wx = ax - x, wy = ay - y.
+        buf = np.empty((2, 2 * m))
+        buf[0, :m], buf[1, :m] = ey, ex
+        self.wy, self.wx = buf[0, m:], buf[1, m:]
+        self.w, self.e_rev = buf[:, m:], buf[::-1, :m]
+        self.col_p, self.col_q = buf[0].reshape(-1, 1), buf[1].reshape(-1, 1)
+        self.cross = np.empty((2, m))
+        self.nt = np.empty(m)  # w x e, the numerator of t
+        self.nt_col = self.nt.reshape(-1, 1)
+        self.dx, self.dy = np.empty(rays), np.empty(rays)
+        self.dx_row, self.dy_row = self.dx.reshape(1, -1), self.dy.reshape(1, -1)
+        self.px, self.py = np.empty((2 * m, rays)), np.empty((2 * m, rays))
+        self.b = np.empty((2 * m, rays))  # [d x e | -(d x w)]
+        self.denom, self.mns = self.b[:m], self.b[m:]
+        self.front = np.empty((m, rays), dtype=bool)
+        self.inv = np.empty((m, rays))
+        self.x = np.empty((2, m, rays))  # [ns, t], ns = -s
+        self.ns, self.t = self.x[0], self.x[1]
+        self.zt = np.empty((m, rays))
+        self.bad2 = np.empty((2, m, rays), dtype=bool)
+        self.bad = np.empty((m, rays), dtype=bool)
+        self.bad_z = np.empty((m, rays), dtype=bool)
+        # Failing side of [ns >= -(1 + eps), t > T_MIN]; +inf fails every t, which
+        # drops the surfaces below the sensor for a level beam.
+        low = np.full((2, m, rays), _NS_LO)
+        low[1] = _T_MIN
+        self.low_tilted = low.copy()
+        wall = np.concatenate([[True], world._wall_mask])
+        low[1][~wall] = np.inf
+        self.low_level = low
+        self.heights = np.repeat(
+            np.concatenate([[0.0], world._heights])[:, None], rays, axis=1
+        )
+        self.arange = np.arange(rays)
+        self.flat = np.empty(rays, dtype=np.intp)
+        self.h0 = world.sensor.height
+
+    def cast(self, x, y, alpha, tilt):
+        """``(t, jj)`` of each ray's nearest front face; ``jj - 1`` is its index.
+
+        ``self.dx``, ``self.dy`` (the rays' directions) and ``self.flat`` (index
+        of the hits in the ``(m, R)`` arrays) hold until the next call.
+        """
+        np.cos(alpha, out=self.dx)
+        np.sin(alpha, out=self.dy)
+        np.subtract(self.ay, y, out=self.wy)
+        np.subtract(self.ax, x, out=self.wx)
+        cross = self.cross
+        np.multiply(self.w, self.e_rev, out=cross)  # [wy ex, wx ey]
+        np.subtract(cross[1], cross[0], out=self.nt)
+        np.dot(self.col_p, self.dx_row, out=self.px)  # [ey dx | wy dx]
+        np.dot(self.col_q, self.dy_row, out=self.py)  # [ex dy | wx dy]
+        np.subtract(self.px, self.py, out=self.b)
+        denom, inv = self.denom, self.inv
+        np.greater_equal(denom, _D_MIN, out=self.front)
+        inv.fill(0.0)
+        np.divide(1.0, denom, out=inv, where=self.front)
+        t = self.t
+        np.multiply(self.mns, inv, out=self.ns)
+        np.multiply(self.nt_col, inv, out=t)
+        bad, bad2 = self.bad, self.bad2
+        np.less_equal(self.x, self.low_tilted if tilt else self.low_level, out=bad2)
+        np.logical_or(bad2[0], bad2[1], out=bad)
+        np.greater(self.ns, _NS_HI, out=bad2[0])
+        bad |= bad2[0]
+        if tilt:
+            zt, bad_z = self.zt, self.bad_z
+            np.multiply(t, math.tan(tilt), out=zt)
+            zt += self.h0
+            np.less(zt, 0.0, out=bad_z)
+            bad |= bad_z
+            np.greater(zt, self.heights, out=bad_z)
+            bad |= bad_z
+        np.copyto(t, np.inf, where=bad)
+        jj = t.argmin(axis=0)
+        flat = self.flat
+        np.multiply(jj, self.rays, out=flat)
+        flat += self.arange
+        return t.take(flat), jj
+
+
 # First zero of J1: the first null of a piston's main lobe.
 _J1_ZERO = 3.8317059702075125
 
@@ -627,6 +751,7 @@ class PolygonWorld:
         else:
             self._directivity = None
         self._wall_mask = sensor.height <= self._heights
+        self._fans: dict[int, _Fan] = {}  # by ray count, built on first use
         self._all = np.ones(len(self._heights), dtype=bool)
         with np.errstate(invalid="ignore"):
             self._end_corner = self._end_corner_all & (
@@ -675,11 +800,29 @@ class PolygonWorld:
         and obstacle tops are not included (see :meth:`echo`).
         """
         angles = np.asarray(angles, dtype=float).reshape(-1)
+        fan = self._small_fan(x, y, len(angles))
+        if fan is not None:
+            t, jj = fan.cast(x, y, angles, tilt)
+            return t, jj - 1
         # The wedge cull needs a fan: ascending angles spanning under 0.9 pi.
         span = angles[-1] - angles[0] if len(angles) else 0.0
         fan = bool(np.all(np.diff(angles) >= 0)) and span < 0.9 * math.pi
         t, j, _, _ = self._hits(x, y, np.cos(angles), np.sin(angles), tilt, cull=fan)
         return t, j
+
+    def _small_fan(self, x, y, rays):
+        """The :class:`_Fan` of ``rays`` rays when the whole world is cast (no
+        wedge cull) from a finite position, else ``None``."""
+        if (
+            (len(self._ax) > self.cull_above and self._cullable)
+            or not rays
+            or not (math.isfinite(x) and math.isfinite(y))
+        ):
+            return None
+        fan = self._fans.get(rays)
+        if fan is None:
+            fan = self._fans[rays] = _Fan(self, rays)
+        return fan
 
     def _hits(self, x, y, dx, dy, tilt, every=False, cull=True):
         ax, ay, ex, ey = self._ax, self._ay, self._ex, self._ey
@@ -688,6 +831,9 @@ class PolygonWorld:
         idx = None
         if cull and len(ax) > self.cull_above and self._cullable:
             idx = self._in_fan(x, y, dx, dy)
+            if not len(idx):  # (only from outside the room)
+                t_none = np.full((len(dx), len(self._ax)), np.inf) if every else None
+                return np.full(len(dx), np.inf), np.full(len(dx), -1), 0.0 * dx, t_none
             ax, ay, ex, ey = ax[idx], ay[idx], ex[idx], ey[idx]
             mask, heights = mask[idx], heights[idx]
         z = None if tilt == 0.0 else (self.sensor.height, math.tan(tilt), heights)
@@ -747,9 +893,15 @@ class PolygonWorld:
         if rng is not None and sensor.misread > 0 and rng.random() < sensor.misread:
             return self._reading(rng.uniform(sensor.range_min, sensor.range_max))
         alpha = bearing + self._offsets
-        dx, dy = np.cos(alpha), np.sin(alpha)
         tops = tilt < 0.0 and bool(self._low)
-        t, j, denom, t_every = self._hits(x, y, dx, dy, tilt, every=tops)
+        fan = None if tops else self._small_fan(x, y, len(alpha))
+        if fan is not None:
+            t, jj = fan.cast(x, y, alpha, tilt)
+            j, denom, t_every = jj - 1, fan.denom.take(fan.flat), None
+            dx, dy = fan.dx, fan.dy
+        else:
+            dx, dy = np.cos(alpha), np.sin(alpha)
+            t, j, denom, t_every = self._hits(x, y, dx, dy, tilt, every=tops)
         # (j is -1 where no surface is met, and t is inf there: indexing the
         # last segment with it is harmless.)
         cos_tilt = math.cos(tilt) if tilt else 1.0
