@@ -459,7 +459,7 @@ class _Fan:
         buf = np.empty((2, 2 * m))
         buf[0, :m], buf[1, :m] = ey, ex
         self.wy, self.wx = buf[0, m:], buf[1, m:]
-        self.w, self.e_rev = buf[:, m:], buf[::-1, :m]
+        self.w, self.e_swap = buf[:, m:], np.stack([ex, ey])
         self.col_p, self.col_q = buf[0].reshape(-1, 1), buf[1].reshape(-1, 1)
         self.cross = np.empty((2, m))
         self.nt = np.empty(m)  # w x e, the numerator of t
@@ -471,6 +471,7 @@ class _Fan:
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.front = np.empty((m, rays), dtype=bool)
         self.inv = np.empty((m, rays))
+        self.ones = np.ones((m, rays))
         self.x = np.empty((2, m, rays))  # [ns, t], ns = -s
         self.ns, self.t = self.x[0], self.x[1]
         self.zt = np.empty((m, rays))
@@ -491,49 +492,124 @@ class _Fan:
         self.arange = np.arange(rays)
         self.flat = np.empty(rays, dtype=np.intp)
         self.h0 = world.sensor.height
+        # For the echo: by row (row 0, no surface, never returns nor has corners).
+        self.cos_crit_len = np.concatenate([[np.inf], world._cos_crit_len])
+        no = np.zeros((1, 2), dtype=bool)
+        self.corner_level = np.concatenate([no, world._end_corner])
+        self.corner_all = np.concatenate([no, world._end_corner_all])
+        self.corner_height = np.concatenate([[[np.nan] * 2], world._corner_height])
+        self.crit = np.concatenate([[0.0], world._crit])
+        self.ends_x = np.concatenate([[[0.0] * 2], world._ends[..., 0]])
+        self.ends_y = np.concatenate([[[0.0] * 2], world._ends[..., 1]])
+        self.dx_col, self.dy_col = self.dx.reshape(-1, 1), self.dy.reshape(-1, 1)
+        self.tan_half_spacing = world._tan_half_spacing
+        self.wavelength2 = world._wavelength**2
+        self.vectors = (
+            *(self.dx, self.dy, ax, ay, self.wx, self.wy, self.w, self.e_swap),
+            *(self.cross, self.cross[0], self.cross[1], self.nt, self.nt_col),
+        )
+        self.products = (
+            *(self.col_p, self.col_q, self.dx_row, self.dy_row, self.px, self.py),
+            *(self.b, self.denom, self.mns, self.front, self.inv, self.ones),
+        )
+        self.tests = (
+            *(self.x, self.ns, self.t, self.bad, self.bad2, self.bad2[0]),
+            *(self.bad2[1], self.arange, self.flat),
+        )
 
-    def cast(self, x, y, alpha, tilt):
+    def cast(
+        self,
+        x,
+        y,
+        alpha,
+        tilt,
+        *,
+        cos=np.cos,
+        sin=np.sin,
+        sub=np.subtract,
+        mul=np.multiply,
+        dot=np.dot,
+        div=np.divide,
+        ge=np.greater_equal,
+        le=np.less_equal,
+        gt=np.greater,
+        lt=np.less,
+        lor=np.logical_or,
+        putmask=np.putmask,
+        inf=np.inf,
+    ):
         """``(t, jj)`` of each ray's nearest front face; ``jj - 1`` is its index.
 
         ``self.dx``, ``self.dy`` (the rays' directions) and ``self.flat`` (index
-        of the hits in the ``(m, R)`` arrays) hold until the next call.
+        of the hits in the ``(m, R)`` arrays) hold until the next call.  (The
+        keyword arguments only bind NumPy's functions locally.)
         """
-        np.cos(alpha, out=self.dx)
-        np.sin(alpha, out=self.dy)
-        np.subtract(self.ay, y, out=self.wy)
-        np.subtract(self.ax, x, out=self.wx)
-        cross = self.cross
-        np.multiply(self.w, self.e_rev, out=cross)  # [wy ex, wx ey]
-        np.subtract(cross[1], cross[0], out=self.nt)
-        np.dot(self.col_p, self.dx_row, out=self.px)  # [ey dx | wy dx]
-        np.dot(self.col_q, self.dy_row, out=self.py)  # [ex dy | wx dy]
-        np.subtract(self.px, self.py, out=self.b)
-        denom, inv = self.denom, self.inv
-        np.greater_equal(denom, _D_MIN, out=self.front)
+        (dx, dy, ax, ay, wx, wy, w, e_swap, cross, cross0, cross1, nt, nt_col) = (
+            self.vectors
+        )
+        (col_p, col_q, dx_row, dy_row, px, py, b, denom, mns, front, inv, ones) = (
+            self.products
+        )
+        (x2, ns, t, bad, bad2, bad20, bad21, arange, flat) = self.tests
+        cos(alpha, out=dx)
+        sin(alpha, out=dy)
+        sub(ay, y, out=wy)
+        sub(ax, x, out=wx)
+        mul(w, e_swap, out=cross)  # [wy ex, wx ey]
+        sub(cross1, cross0, out=nt)
+        dot(col_p, dx_row, out=px)  # [ey dx | wy dx]
+        dot(col_q, dy_row, out=py)  # [ex dy | wx dy]
+        sub(px, py, out=b)
+        ge(denom, _D_MIN, out=front)
         inv.fill(0.0)
-        np.divide(1.0, denom, out=inv, where=self.front)
-        t = self.t
-        np.multiply(self.mns, inv, out=self.ns)
-        np.multiply(self.nt_col, inv, out=t)
-        bad, bad2 = self.bad, self.bad2
-        np.less_equal(self.x, self.low_tilted if tilt else self.low_level, out=bad2)
-        np.logical_or(bad2[0], bad2[1], out=bad)
-        np.greater(self.ns, _NS_HI, out=bad2[0])
-        bad |= bad2[0]
+        div(ones, denom, out=inv, where=front)
+        mul(mns, inv, out=ns)
+        mul(nt_col, inv, out=t)
+        le(x2, self.low_tilted if tilt else self.low_level, out=bad2)
+        lor(bad20, bad21, out=bad)
+        gt(ns, _NS_HI, out=bad20)
+        bad |= bad20
         if tilt:
             zt, bad_z = self.zt, self.bad_z
-            np.multiply(t, math.tan(tilt), out=zt)
+            mul(t, math.tan(tilt), out=zt)
             zt += self.h0
-            np.less(zt, 0.0, out=bad_z)
+            lt(zt, 0.0, out=bad_z)
             bad |= bad_z
-            np.greater(zt, self.heights, out=bad_z)
+            gt(zt, self.heights, out=bad_z)
             bad |= bad_z
-        np.copyto(t, np.inf, where=bad)
+        putmask(t, bad, inf)
         jj = t.argmin(axis=0)
-        flat = self.flat
-        np.multiply(jj, self.rays, out=flat)
-        flat += self.arange
+        mul(jj, self.rays, out=flat)
+        flat += arange
         return t.take(flat), jj
+
+    def corners(self, r, x, y, t, jj, tilt, flags):
+        """:meth:`PolygonWorld._corners` for every ray at once, after :meth:`cast`.
+
+        ``flags`` ``(R, 2)`` are the concave-corner flags of the ends of each
+        ray's surface (all False for rays that met none): the same arithmetic on
+        the same numbers, rays without a flag coming out unchanged.
+        """
+        jx = self.ends_x.take(jj, axis=0)
+        cx = jx - x
+        cy = self.ends_y.take(jj, axis=0) - y
+        dist = np.sqrt(cx * cx + cy * cy)
+        if tilt:
+            z = self.h0 + dist * math.tan(tilt)
+            flags = flags & (z >= 0) & (z <= self.corner_height.take(jj, axis=0))
+            flags &= (abs(tilt) < self.crit.take(jj))[:, None]
+        dxk, dyk = self.dx_col, self.dy_col
+        dot = dxk * cx + dyk * cy
+        inside = np.abs(dxk * cy - dyk * cx) <= self.tan_half_spacing * dot
+        tk = t[:, None]
+        hx, hy = tk * dxk - cx, tk * dyk - cy
+        near = hx * hx + hy * hy <= self.wavelength2
+        inside |= near
+        inside &= flags
+        if not np.count_nonzero(inside):
+            return r
+        dist[~inside] = np.inf
+        return np.minimum(r, dist.min(axis=1))
 
 
 # First zero of J1: the first null of a piston's main lobe.
@@ -895,24 +971,31 @@ class PolygonWorld:
         alpha = bearing + self._offsets
         tops = tilt < 0.0 and bool(self._low)
         fan = None if tops else self._small_fan(x, y, len(alpha))
+        cos_tilt = math.cos(tilt) if tilt else 1.0
         if fan is not None:
             t, jj = fan.cast(x, y, alpha, tilt)
-            j, denom, t_every = jj - 1, fan.denom.take(fan.flat), None
-            dx, dy = fan.dx, fan.dy
+            t_every = None
+            # Specular dropout, as below; row 0 (no surface) never returns.
+            ret = np.abs(fan.denom.take(fan.flat))
+            if tilt:
+                ret *= cos_tilt
+            r = np.where(ret > fan.cos_crit_len.take(jj), t, np.inf)
+            flags = (fan.corner_all if tilt else fan.corner_level).take(jj, axis=0)
+            if np.count_nonzero(flags):
+                r = fan.corners(r, x, y, t, jj, tilt, flags)
         else:
             dx, dy = np.cos(alpha), np.sin(alpha)
             t, j, denom, t_every = self._hits(x, y, dx, dy, tilt, every=tops)
-        # (j is -1 where no surface is met, and t is inf there: indexing the
-        # last segment with it is harmless.)
-        cos_tilt = math.cos(tilt) if tilt else 1.0
-        # Specular dropout: cos(incidence) = |d x e| / |e| * cos(tilt) must
-        # exceed cos(critical angle).
-        ret = np.abs(denom) * cos_tilt > self._cos_crit_len[j]
-        r = np.where(ret, t, np.inf)
-        any_corner = self._corner_any_all if tilt else self._corner_any
-        cornered = any_corner[j] & (j >= 0)
-        if cornered.any():
-            r = self._corners(r, x, y, t, j, alpha, dx, dy, tilt, cornered)
+            # (j is -1 where no surface is met, and t is inf there: indexing the
+            # last segment with it is harmless.)
+            # Specular dropout: cos(incidence) = |d x e| / |e| * cos(tilt) must
+            # exceed cos(critical angle).
+            ret = np.abs(denom) * cos_tilt > self._cos_crit_len[j]
+            r = np.where(ret, t, np.inf)
+            any_corner = self._corner_any_all if tilt else self._corner_any
+            cornered = any_corner[j] & (j >= 0)
+            if cornered.any():
+                r = self._corners(r, x, y, t, j, alpha, dx, dy, tilt, cornered)
         if tilt:
             r = self._horizontal(r, t, tilt, t_every)
         if self._directivity is not None:
