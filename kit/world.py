@@ -72,6 +72,7 @@ import math
 import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from threading import get_ident
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -443,7 +444,8 @@ class _Fan:
     (a product of one factor is exact), a sentinel surface of zero length at
     row 0 stands for "no surface" (so ``j = argmin - 1``, no ``where``), and the
     wall mask is folded into the constant threshold of the ``t`` test.  One
-    instance serves one ray count; its arrays are overwritten by each call.
+    instance serves one ray count in one thread; its arrays are overwritten by
+    each call.
     """
 
     def __init__(self, world, rays):
@@ -454,11 +456,11 @@ class _Fan:
         ay = np.concatenate([zero, world._ay])
         ex = np.concatenate([zero, world._ex])
         ey = np.concatenate([zero, world._ey])
-        self.ax, self.ay = ax, ay
+        self.a_yx = np.stack([ay, ax])  # minus [y, x]: [wy, wx]
+        self.pos = np.empty((2, 1))
         # buf[0] = [ey | wy], buf[1] = [ex | wx], wx = ax - x, wy = ay - y.
         buf = np.empty((2, 2 * m))
         buf[0, :m], buf[1, :m] = ey, ex
-        self.wy, self.wx = buf[0, m:], buf[1, m:]
         self.w, self.e_swap = buf[:, m:], np.stack([ex, ey])
         self.col_p, self.col_q = buf[0].reshape(-1, 1), buf[1].reshape(-1, 1)
         self.cross = np.empty((2, m))
@@ -471,7 +473,6 @@ class _Fan:
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.front = np.empty((m, rays), dtype=bool)
         self.inv = np.empty((m, rays))
-        self.ones = np.ones((m, rays))
         self.x = np.empty((2, m, rays))  # [ns, t], ns = -s
         self.ns, self.t = self.x[0], self.x[1]
         self.zt = np.empty((m, rays))
@@ -505,12 +506,12 @@ class _Fan:
         self.tan_half_spacing = world._tan_half_spacing
         self.wavelength2 = world._wavelength**2
         self.vectors = (
-            *(self.dx, self.dy, ax, ay, self.wx, self.wy, self.w, self.e_swap),
+            *(self.dx, self.dy, self.a_yx, self.pos, self.w, self.e_swap),
             *(self.cross, self.cross[0], self.cross[1], self.nt, self.nt_col),
         )
         self.products = (
             *(self.col_p, self.col_q, self.dx_row, self.dy_row, self.px, self.py),
-            *(self.b, self.denom, self.mns, self.front, self.inv, self.ones),
+            *(self.b, self.denom, self.mns, self.front, self.inv),
         )
         self.tests = (
             *(self.x, self.ns, self.t, self.bad, self.bad2, self.bad2[0]),
@@ -529,7 +530,7 @@ class _Fan:
         sub=np.subtract,
         mul=np.multiply,
         dot=np.dot,
-        div=np.divide,
+        recip=np.reciprocal,
         ge=np.greater_equal,
         le=np.less_equal,
         gt=np.greater,
@@ -544,42 +545,41 @@ class _Fan:
         of the hits in the ``(m, R)`` arrays) hold until the next call.  (The
         keyword arguments only bind NumPy's functions locally.)
         """
-        (dx, dy, ax, ay, wx, wy, w, e_swap, cross, cross0, cross1, nt, nt_col) = (
-            self.vectors
-        )
-        (col_p, col_q, dx_row, dy_row, px, py, b, denom, mns, front, inv, ones) = (
+        (dx, dy, a_yx, pos, w, e_swap, cross, cross0, cross1, nt, nt_col) = self.vectors
+        (col_p, col_q, dx_row, dy_row, px, py, b, denom, mns, front, inv) = (
             self.products
         )
         (x2, ns, t, bad, bad2, bad20, bad21, arange, flat) = self.tests
-        cos(alpha, out=dx)
-        sin(alpha, out=dy)
-        sub(ay, y, out=wy)
-        sub(ax, x, out=wx)
-        mul(w, e_swap, out=cross)  # [wy ex, wx ey]
-        sub(cross1, cross0, out=nt)
-        dot(col_p, dx_row, out=px)  # [ey dx | wy dx]
-        dot(col_q, dy_row, out=py)  # [ex dy | wx dy]
-        sub(px, py, out=b)
-        ge(denom, _D_MIN, out=front)
+        cos(alpha, dx)
+        sin(alpha, dy)
+        pos[0, 0] = y
+        pos[1, 0] = x
+        sub(a_yx, pos, w)  # [wy, wx]
+        mul(w, e_swap, cross)  # [wy ex, wx ey]
+        sub(cross1, cross0, nt)
+        dot(col_p, dx_row, px)  # [ey dx | wy dx]
+        dot(col_q, dy_row, py)  # [ex dy | wx dy]
+        sub(px, py, b)
+        ge(denom, _D_MIN, front)
         inv.fill(0.0)
-        div(ones, denom, out=inv, where=front)
-        mul(mns, inv, out=ns)
-        mul(nt_col, inv, out=t)
-        le(x2, self.low_tilted if tilt else self.low_level, out=bad2)
-        lor(bad20, bad21, out=bad)
-        gt(ns, _NS_HI, out=bad20)
+        recip(denom, out=inv, where=front)
+        mul(mns, inv, ns)
+        mul(nt_col, inv, t)
+        le(x2, self.low_tilted if tilt else self.low_level, bad2)
+        lor(bad20, bad21, bad)
+        gt(ns, _NS_HI, bad20)
         bad |= bad20
         if tilt:
             zt, bad_z = self.zt, self.bad_z
-            mul(t, math.tan(tilt), out=zt)
+            mul(t, math.tan(tilt), zt)
             zt += self.h0
-            lt(zt, 0.0, out=bad_z)
+            lt(zt, 0.0, bad_z)
             bad |= bad_z
-            gt(zt, self.heights, out=bad_z)
+            gt(zt, self.heights, bad_z)
             bad |= bad_z
         putmask(t, bad, inf)
         jj = t.argmin(axis=0)
-        mul(jj, self.rays, out=flat)
+        mul(jj, self.rays, flat)
         flat += arange
         return t.take(flat), jj
 
@@ -827,7 +827,7 @@ class PolygonWorld:
         else:
             self._directivity = None
         self._wall_mask = sensor.height <= self._heights
-        self._fans: dict[int, _Fan] = {}  # by ray count, built on first use
+        self._fans: dict[tuple, _Fan] = {}  # by thread and ray count, on first use
         self._all = np.ones(len(self._heights), dtype=bool)
         with np.errstate(invalid="ignore"):
             self._end_corner = self._end_corner_all & (
@@ -879,7 +879,7 @@ class PolygonWorld:
         fan = self._small_fan(x, y, len(angles))
         if fan is not None:
             t, jj = fan.cast(x, y, angles, tilt)
-            return t, jj - 1
+            return t, np.subtract(jj, 1, jj)
         # The wedge cull needs a fan: ascending angles spanning under 0.9 pi.
         span = angles[-1] - angles[0] if len(angles) else 0.0
         fan = bool(np.all(np.diff(angles) >= 0)) and span < 0.9 * math.pi
@@ -895,9 +895,10 @@ class PolygonWorld:
             or not (math.isfinite(x) and math.isfinite(y))
         ):
             return None
-        fan = self._fans.get(rays)
+        key = (get_ident(), rays)  # each thread its own arrays
+        fan = self._fans.get(key)
         if fan is None:
-            fan = self._fans[rays] = _Fan(self, rays)
+            fan = self._fans[key] = _Fan(self, rays)
         return fan
 
     def _hits(self, x, y, dx, dy, tilt, every=False, cull=True):
