@@ -374,13 +374,15 @@ def _cast(x, y, dx, dy, ax, ay, ex, ey, mask=None, z=None, front=False, every=Fa
 
 
 def _cast_front(x, y, dx, dy, ax, ay, ex, ey, mask, z=None, every=False):
-    """:func:`_cast` for front faces only (``d x e > 0``), the world's hot path.
+    """:func:`_cast` for front faces only (``d x e > 0``).
 
     The same tests with fewer array operations: ``1 / denom`` is taken only
     where ``denom > 0`` and left 0 elsewhere, which makes ``t = 0`` there and
     fails ``t > _T_MIN``.  ``mask`` (m,) bool is required (all True for none).
     Returns ``(t, j, denom, t_every)`` as :func:`_cast`, but ``t_every`` holds
-    front-face crossings only.
+    front-face crossings only.  The world casts with it after a wedge cull or
+    when ``t_every`` is needed; otherwise :class:`_Fan`, the hot path, does the
+    same arithmetic on preallocated arrays.
     """
     wx = ax - x
     wy = ay - y
@@ -446,6 +448,24 @@ class _Fan:
     wall mask is folded into the constant threshold of the ``t`` test.  One
     instance serves one ray count in one thread; its arrays are overwritten by
     each call.
+
+    Examples
+    --------
+    The same numbers as :func:`_cast_front`, level or tilted, from anywhere:
+
+    >>> low = Obstacle(rect(1.0, 1.0, 1.0, 1.0), height=0.5)
+    >>> w = PolygonWorld([[0, 0], [4, 0], [4, 3], [0, 3]], [low])
+    >>> poses = np.random.default_rng(0).uniform(
+    ...     [-1, -1, -4, -0.5], [5, 4, 4, 0.5], (300, 4)
+    ... )
+    >>> same = []
+    >>> for x, y, bearing, tilt in poses:
+    ...     alpha = bearing + w._offsets
+    ...     t, jj = w._small_fan(x, y, len(alpha)).cast(x, y, alpha, tilt)
+    ...     ref = w._hits(x, y, np.cos(alpha), np.sin(alpha), tilt, cull=False)
+    ...     same.append(np.array_equal(t, ref[0]) and np.array_equal(jj - 1, ref[1]))
+    >>> all(same)
+    True
     """
 
     def __init__(self, world, rays):
