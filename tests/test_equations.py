@@ -257,11 +257,12 @@ def test_bayes_update_stays_in_0_1_and_moves_toward_the_evidence(p, pe, po, k):
     p_m_o = eq.measurement_likelihood(pe, po, k)
     after = eq.bayes_update(p, p_m_o)
     assert 0.0 < after < 1.0
-    if p_m_o > 0.5 + 1e-3:  # evidence of occupancy
-        assert after > p
-    elif p_m_o < 0.5 - 1e-3:  # evidence of emptiness
-        assert after < p
-    elif p_m_o == 0.5:  # no information
+    # Evidence moves p its way; tiny evidence may round to no move at all.
+    if p_m_o > 0.5:  # evidence of occupancy
+        assert after > p if p_m_o > 0.5 + 1e-3 else after >= p
+    elif p_m_o < 0.5:  # evidence of emptiness
+        assert after < p if p_m_o < 0.5 - 1e-3 else after <= p
+    else:  # no information
         assert after == pytest.approx(p, rel=1e-12)
 
 
