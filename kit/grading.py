@@ -801,6 +801,8 @@ def run_graders(
     crash) or runs past the watchdog gets 0 points and the run goes on with the
     tests after it, in a new process.
     """
+    if not (np.isfinite(timeout) and timeout > 0):
+        raise KitError(f"the time limit per test must be positive, got {timeout:g} s")
     lessons_dir = Path(lessons_dir).resolve()
     items: dict[str, dict] = {}
     done: dict[str, dict] = {}

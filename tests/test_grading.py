@@ -11,6 +11,7 @@ import pytest
 
 from kit import grading
 from kit.cli import main
+from kit.errors import KitError
 
 ROOT = Path(__file__).resolve().parents[1]
 LESSONS = ROOT / "lessons"
@@ -126,6 +127,25 @@ def test_grade_errors(tmp_path, capsys):
     (tmp_path / "s").mkdir()
     assert main(["grade", str(tmp_path), "--jobs", "0", "--lessons", str(LESSONS)]) == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["check", "grade"])
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "soon"])
+def test_timeout_must_be_positive(command, value, tmp_path, capsys):
+    target = "01" if command == "check" else str(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        main([command, target, "--lessons", str(LESSONS), f"--timeout={value}"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert (
+        f"argument --timeout: must be a positive number of seconds, got {value!r}"
+        in err
+    )
+
+
+def test_run_graders_refuses_a_timeout_of_zero():
+    with pytest.raises(KitError, match="must be positive, got 0 s"):
+        grading.run_graders(LESSONS, [LESSONS / "00_kit_and_paper"], timeout=0)
 
 
 # --- kit grade on a class ------------------------------------------------------------

@@ -4,6 +4,7 @@ instructor grades a class)."""
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from kit import grading
@@ -71,10 +72,33 @@ def register(subparsers) -> None:
     g.set_defaults(func=_grade)
 
 
+def seconds(text: str) -> float:
+    """A time limit from the command line: a positive, finite number of seconds.
+
+    Examples
+    --------
+    >>> seconds("2.5")
+    2.5
+    >>> seconds("0")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a positive number of seconds, got '0'
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(
+            f"must be a positive number of seconds, got {text!r}"
+        )
+    return value
+
+
 def _add_timeout(p) -> None:
     p.add_argument(
         "--timeout",
-        type=float,
+        type=seconds,
         default=grading.DEFAULT_TIMEOUT,
         metavar="S",
         help="seconds per test (default %(default)g)",
