@@ -40,6 +40,7 @@ import numpy as np
 import simpy
 import simpy.rt
 
+from kit import equations as eq
 from kit.rig import US, Reading, Rig, ticks
 from kit.rig.serial import snap_heading  # the serial rig keeps the same poses
 from kit.sensor import Sensor
@@ -598,18 +599,78 @@ def _pose_key(x, y, h, cell):
 
 
 def cone_inputs(grid, x, y, bearing, r, safety, n=4) -> np.ndarray:
-    """NN1's inputs for one cone: the ``n`` cone-arc cells' certainty values.
+    """NN1's inputs for one cone: the cone's occupancy probability on its arc.
 
-    The values ``v`` of the cells ``grid.arc_cells(x, y, bearing, r, n)``,
-    clipped to [0, 1] (NN1 reads only occupancy: a cell believed empty is as
-    good as free); zero when the (averaged) echo is absent or beyond the
-    safety distance (sec. 5-1: "All the inputs are set to zero if there is no
-    reflected echo"; DESIGN.md).
+    .. math:: e_i = P_O(\\delta = R, \\theta_i) = P_O(\\theta_i)
+              = 1 - \\left(\\frac{2 \\theta_i}{\\omega}\\right)^2, \\qquad
+              \\theta_i = -\\frac{\\omega}{2} + \\left(i + \\frac12\\right)
+              \\frac{\\omega}{n}
+
+    for an echo at R within the safety distance, and e_i = 0 when the
+    (averaged) echo is absent or beyond it.  The arc is cut in ``n`` equal
+    sectors, as :meth:`kit.grid.OccupancyGrid.arc_cells` cuts it (the same
+    order, from the beam's right to its left); e_i is eq. (7) at the middle of
+    sector i, where P_O(delta) of eq. (8) is 1.  Achour et al., eqs. (7)-(9)
+    and sec. 5-1 ("the twelve probability values emanating from the ahead,
+    right and left sensor cones"; "null inputs if there is no obstacle,
+    positive inputs if there is probably an obstacle"; "all the inputs are set
+    to zero if there is no reflected echo").
+
+    The paper does not say whether NN1 reads this cone's values or the map's
+    accumulated ones on the arc; the kit reads the cone's.  The map's arc
+    cells are no good for it: a wall beside the robot's path lies in the
+    probably-empty region of many earlier cones (the ahead cones that looked
+    past it, see the README's map-quality notes), so its cells can hold
+    v < 0 (as low as -0.99) while the side cone's echo comes from them at
+    0.5 m, and NN1 would be told "free" by a wall within the safety distance.
+    The cone's own values make the same spatial situation give the same
+    vector (sec. 5-1), whatever the map believes.  They depend on ``n`` only
+    (omega cancels): for n = 4, 7/16, 15/16, 15/16, 7/16.
+
+    Parameters
+    ----------
+    grid : kit.grid.OccupancyGrid
+        The map; only its aperture ``omega`` (rad) is read (the paper's
+        30 deg for a grid without one).  The map is not changed.
+    x, y : float, m
+        Position of the sensor.
+    bearing : float, rad
+        World direction of the cone's axis.
+    r : float or None, m
+        The cone's (averaged) range; None when no echo came back.
+    safety : float, m
+        Echoes beyond this leave the way free (all zeros).
+    n : int
+        Number of arc inputs (NN1: 4).
+
+    Returns
+    -------
+    e : ndarray, shape (n,), in [0, 1]
+        All positive (each >= 7/16 for n = 4) or all zero.
+
+    Examples
+    --------
+    >>> from kit.grid import OccupancyGrid
+    >>> g = OccupancyGrid(20, 10, 0.2)
+    >>> cone_inputs(g, 1.0, 1.0, 0.0, 0.5, 0.6).tolist()   # a wall 0.5 m ahead
+    [0.4375, 0.9375, 0.9375, 0.4375]
+    >>> cone_inputs(g, 1.0, 1.0, 0.0, 0.7, 0.6).tolist()   # beyond the safety
+    [0.0, 0.0, 0.0, 0.0]
+    >>> cone_inputs(g, 1.0, 1.0, 0.0, None, 0.6).tolist()  # no echo
+    [0.0, 0.0, 0.0, 0.0]
     """
-    if r is None or r > safety:
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n must be an int >= 1, got {n!r}")
+    if r is None or not r <= safety:
         return np.zeros(n)
-    rows, cols = grid.arc_cells(x, y, bearing, r, n=n)
-    return np.clip(np.asarray(grid.v)[rows, cols], 0.0, 1.0).astype(float)
+    omega = float(getattr(grid, "omega", _OMEGA))
+    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
+    return np.asarray(eq.po_theta(theta, omega), dtype=float).reshape(n)
+
+
+#: Aperture of a grid that does not give one (the paper's 30 deg), rad.
+_OMEGA = math.radians(30.0)
 
 
 def controller(
@@ -628,13 +689,14 @@ def controller(
     goes back and forth, right-to-left then left-to-right, as the paper's rod
     does), ``plan.pings`` pings per cone averaged (no-echo pings are left out of
     the average; no echo if none came back); integrate the three cones into
-    ``grid``; NN1 on the 12 cone-arc cells (4 per cone, zero when the echo is
-    absent or beyond ``plan.safety``) -> ``choose_direction`` -> move: ahead is
-    one step, left/right a 90 deg turn then one step, back a 180 deg turn.
+    ``grid``; NN1 on the 12 cone-arc inputs (:func:`cone_inputs`: 4 per cone,
+    the cone's P_O on its arc, zero when the echo is absent or beyond
+    ``plan.safety``) -> ``choose_direction`` -> move: ahead is one step,
+    left/right a 90 deg turn then one step, back a 180 deg turn.
 
-    The safety rule: a cone whose averaged echo is within the safety distance
-    is obstructed whatever NN1 says (its arc cells may not be occupied yet),
-    and a move the rig
+    The safety rule, a guard behind NN1: a cone whose averaged echo is within
+    the safety distance is obstructed whatever NN1 says (the shipped NN1 never
+    needs it: it calls every such cone obstructed), and a move the rig
     refuses (``move`` returns ``False``: the world would be entered) makes that
     direction obstructed; both are counted in ``trace.overrides`` /
     ``trace.blocked``.
