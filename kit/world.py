@@ -478,17 +478,24 @@ class _Fan:
         ey = np.concatenate([zero, world._ey])
         self.a_yx = np.stack([ay, ax])  # minus [y, x]: [wy, wx]
         self.pos = np.empty((2, 1))
-        # buf[0] = [ey | wy], buf[1] = [ex | wx], wx = ax - x, wy = ay - y.
-        buf = np.empty((2, 2 * m))
-        buf[0, :m], buf[1, :m] = ey, ex
-        self.w, self.e_swap = buf[:, m:], np.stack([ex, ey])
-        self.col_p, self.col_q = buf[0].reshape(-1, 1), buf[1].reshape(-1, 1)
+        # cols (4m, 2), by columns: [ey | wy | 0 | 0] and [0 | 0 | ex | wx], with
+        # wx = ax - x, wy = ay - y; cols @ [dx; dy] = [ey dx | wy dx | ex dy | wx dy],
+        # each entry one product plus an exact zero, in one BLAS call.
+        self.cols = np.zeros((4 * m, 2), order="F")
+        self.cols[:m, 0], self.cols[2 * m : 3 * m, 1] = ey, ex
+        by_col = self.cols.ravel(order="K")
+        assert np.shares_memory(by_col, self.cols)
+        self.w = np.lib.stride_tricks.as_strided(  # [wy, wx], inside cols
+            by_col[m:], shape=(2, m), strides=(6 * m * 8, 8)
+        )
+        self.e_swap = np.stack([ex, ey])
         self.cross = np.empty((2, m))
         self.nt = np.empty(m)  # w x e, the numerator of t
         self.nt_col = self.nt.reshape(-1, 1)
-        self.dx, self.dy = np.empty(rays), np.empty(rays)
-        self.dx_row, self.dy_row = self.dx.reshape(1, -1), self.dy.reshape(1, -1)
-        self.px, self.py = np.empty((2 * m, rays)), np.empty((2 * m, rays))
+        self.d = np.empty((2, rays))
+        self.dx, self.dy = self.d
+        self.pq = np.empty((4 * m, rays))
+        self.px, self.py = self.pq[: 2 * m], self.pq[2 * m :]
         self.b = np.empty((2 * m, rays))  # [d x e | -(d x w)]
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.front = np.empty((m, rays), dtype=bool)
@@ -530,13 +537,14 @@ class _Fan:
             *(self.cross, self.cross[0], self.cross[1], self.nt, self.nt_col),
         )
         self.products = (
-            *(self.col_p, self.col_q, self.dx_row, self.dy_row, self.px, self.py),
+            *(self.cols, self.d, self.pq, self.px, self.py),
             *(self.b, self.denom, self.mns, self.front, self.inv),
         )
         self.tests = (
             *(self.x, self.ns, self.t, self.bad, self.bad2, self.bad2[0]),
-            *(self.bad2[1], self.arange, self.flat),
+            *(self.bad2[1], self.low_tilted, self.low_level),
         )
+        self.flat_index = (np.intp(rays), self.arange, self.flat)
 
     def cast(
         self,
@@ -566,10 +574,9 @@ class _Fan:
         keyword arguments only bind NumPy's functions locally.)
         """
         (dx, dy, a_yx, pos, w, e_swap, cross, cross0, cross1, nt, nt_col) = self.vectors
-        (col_p, col_q, dx_row, dy_row, px, py, b, denom, mns, front, inv) = (
-            self.products
-        )
-        (x2, ns, t, bad, bad2, bad20, bad21, arange, flat) = self.tests
+        (cols, d, pq, px, py, b, denom, mns, front, inv) = self.products
+        (x2, ns, t, bad, bad2, bad20, bad21, low_tilted, low_level) = self.tests
+        rays, arange, flat = self.flat_index
         cos(alpha, dx)
         sin(alpha, dy)
         pos[0, 0] = y
@@ -577,15 +584,14 @@ class _Fan:
         sub(a_yx, pos, w)  # [wy, wx]
         mul(w, e_swap, cross)  # [wy ex, wx ey]
         sub(cross1, cross0, nt)
-        dot(col_p, dx_row, px)  # [ey dx | wy dx]
-        dot(col_q, dy_row, py)  # [ex dy | wx dy]
+        dot(cols, d, pq)  # [ey dx | wy dx | ex dy | wx dy]
         sub(px, py, b)
         ge(denom, _D_MIN, front)
         inv.fill(0.0)
         recip(denom, out=inv, where=front)
         mul(mns, inv, ns)
         mul(nt_col, inv, t)
-        le(x2, self.low_tilted if tilt else self.low_level, bad2)
+        le(x2, low_tilted if tilt else low_level, bad2)
         lor(bad20, bad21, bad)
         gt(ns, _NS_HI, bad20)
         bad |= bad20
@@ -599,7 +605,7 @@ class _Fan:
             bad |= bad_z
         putmask(t, bad, inf)
         jj = t.argmin(axis=0)
-        mul(jj, self.rays, flat)
+        mul(jj, rays, flat)
         flat += arange
         return t.take(flat), jj
 
@@ -895,7 +901,9 @@ class PolygonWorld:
         segment indices into :meth:`segments` (-1 for none).  Floor, ceiling
         and obstacle tops are not included (see :meth:`echo`).
         """
-        angles = np.asarray(angles, dtype=float).reshape(-1)
+        angles = np.asarray(angles, dtype=float)
+        if angles.ndim != 1:
+            angles = angles.reshape(-1)
         fan = self._small_fan(x, y, len(angles))
         if fan is not None:
             t, jj = fan.cast(x, y, angles, tilt)
