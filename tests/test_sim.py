@@ -435,3 +435,70 @@ def test_controller_uses_only_the_rig_protocol():
     env.run(until=proc)
     assert [e for _, e in proc.value.scan_ends] == ["repeat"]
     assert len(rig.readings) == 6 * len(proc.value.positions)
+
+
+def test_cone_inputs_see_a_near_echo_on_a_map_that_believes_its_arc_empty():
+    """Within the safety distance the four inputs are the cone's P_O, whatever v."""
+    from kit import equations as eq
+    from kit.grid import OccupancyGrid
+    from kit.nets import load_nn1
+
+    g = OccupancyGrid(20, 15, 0.2, omega=math.radians(20), eps=0.3)
+    x, y, r = 1.1, 1.5, 0.5
+    # Earlier cones that looked past the arc (echoes 3 m away) empty its cells.
+    for dy in (-0.1, 0.0, 0.1):
+        for _ in range(5):
+            g.integrate(x - 0.4, y + dy, 0.0, 3.0)
+    g.integrate(x, y, 0.0, r)  # this cone's echo
+    rows, cols = g.arc_cells(x, y, 0.0, r)
+    assert np.all(g.v[rows, cols] < 0)  # the map calls the arc empty
+    before = g.p.copy()
+    e = sim.cone_inputs(g, x, y, 0.0, r, 0.6)
+    theta = -g.omega / 2 + (np.arange(4) + 0.5) * g.omega / 4
+    assert e.tolist() == [7 / 16, 15 / 16, 15 / 16, 7 / 16]
+    np.testing.assert_allclose(e, eq.p_occupied(r, theta, r, g.eps, g.omega))
+    assert np.array_equal(g.p, before)  # reading the inputs leaves the map
+    # NN1 calls that cone obstructed, in each of its three places.
+    X = np.zeros((3, 12))
+    for k in range(3):
+        X[k, 4 * k : 4 * k + 4] = e
+    assert load_nn1().predict(X).tolist() == np.eye(3, dtype=bool).tolist()
+
+
+@pytest.mark.parametrize("r", [None, 0.61, 3.0, math.nan])
+def test_cone_inputs_are_zero_without_an_echo_within_the_safety_distance(r):
+    from kit.grid import OccupancyGrid
+
+    g = OccupancyGrid(20, 15, 0.2)
+    g.integrate(1.0, 1.0, 0.0, 0.61 if r is None or math.isnan(r) else r)
+    assert sim.cone_inputs(g, 1.0, 1.0, 0.0, r, 0.6).tolist() == [0.0] * 4
+    assert sim.cone_inputs(g, 1.0, 1.0, 0.0, 0.6, 0.6).min() > 0  # at the safety
+
+
+def test_cone_inputs_spread_across_the_arc_for_any_n():
+    from kit.grid import OccupancyGrid
+
+    g = OccupancyGrid(20, 15, 0.2)
+    for n in (1, 2, 4, 7):
+        e = sim.cone_inputs(g, 1.0, 1.0, 0.3, 0.4, 0.6, n=n)
+        u = 2 * (np.arange(n) + 0.5) / n - 1  # sector middles, in units of omega/2
+        np.testing.assert_allclose(e, 1 - u**2)
+        assert e.shape == (n,) and np.all(e > 0)
+    with pytest.raises(ValueError, match="n must be"):
+        sim.cone_inputs(g, 1.0, 1.0, 0.3, 0.4, 0.6, n=0)
+
+
+def test_shipped_nn1_steers_without_the_safety_rule():
+    """In the tiny room NN1 calls every cone with an echo within safety obstructed.
+
+    Reading the map's arc cells instead (emptied there by earlier cones), the
+    safety rule had to overrule NN1 at 3 of the 63 positions.
+    """
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scenarios" / "tiny_room.yaml"
+    result = sim.run(path)
+    safety = result.scenario.robot.safety
+    near = [rd for rd in result.readings if rd.range is not None and rd.range <= safety]
+    assert result.metrics["positions"] > 10 and len(near) > 10  # work to do
+    assert result.metrics["safety_overrides"] == 0
