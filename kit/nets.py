@@ -918,10 +918,15 @@ def table1(n_draws=1, rng=0, p_low=0.0):
 class NN1(Backprop):
     """NN1, the navigation network: 12 cone-arc cells in, 3 flags out.
 
-    Inputs are the certainty values in [0, 1] of the 4 cells on the arc of
-    the ahead, left and right cones, in that order (0 when there is no echo
-    within the safety distance); outputs are True where that way is
-    obstructed (Achour et al., sec. 5-1, Fig 5, Table 1).  It takes the
+    Inputs are 4 values in [0, 1] on the arc of each of the ahead, left and
+    right cones, in that order: the cone's occupancy probability P_O (eq. 7)
+    at the 4 arc cells when its echo is within the safety distance, 0 when
+    there is none (:func:`kit.sim.cone_inputs`: the paper's "probability
+    values emanating from the ... sensor cones"; the kit reads the cone's
+    values rather than the map's, which a wall beside the path can hold
+    empty); outputs are True where that way is obstructed (Achour et al.,
+    sec. 5-1, Fig 5, Table 1).  A cone's four inputs are thus all zero or
+    all positive (7/16, 15/16, 15/16, 7/16), as in Table 1.  It takes the
     parameters of :class:`Backprop` with the same defaults, the paper's: 12
     hidden neurones before pruning, eta = K/I with K = 2, lambda = 0.8.
     :func:`train_nn1` trains and prunes it, :func:`load_nn1` gives the shipped
@@ -1236,8 +1241,13 @@ def train_nn1(seed=0, verbose=0, **recipe):
     [0.1, 1]; seeds 1-4 give 12-3-3 three times and 12-4-3 once, 11 to 17
     weights, all at 100 % on the same checks.  DESIGN.md reads 12-4-3 from
     the paper's eta_O = 0.50.  Since Table 1's four arc cells are always all
-    zero or all positive, the penalty keeps only one to three of them per
-    direction: NN1 answers for Table 1's situations, not for half-seen arcs.
+    zero or all positive, the penalty keeps only one to four of them per
+    direction (the shipped NN1: ahead cells 0-3, left 4-6, right 8 and 11,
+    and one cell alone at 0.1-0.44 blocks its way only for cells 3, 5, 8 and
+    11): NN1 answers for Table 1's situations, not for half-seen arcs.  The
+    simulator never shows it one:
+    :func:`kit.sim.cone_inputs` gives each cone four positive values or four
+    zeros.
 
     Returns
     -------
