@@ -407,6 +407,23 @@ def test_shipped_nn1_classifies_any_p_in_0_1_to_1_and_all_zero():
 # --- NN2 -----------------------------------------------------------------------
 
 
+def test_shipped_nn1_on_the_simulators_inputs():
+    """The 8 situations of Table 1 as kit.sim.cone_inputs gives them, any omega."""
+    from kit import sim
+    from kit.grid import OccupancyGrid
+
+    net = nets.load_nn1()
+    for omega in (20.0, 30.0):
+        g = OccupancyGrid(10, 10, 0.2, omega=np.radians(omega))
+        near = sim.cone_inputs(g, 1.0, 1.0, 0.0, 0.4, 0.6)  # an echo at 0.4 m
+        far = sim.cone_inputs(g, 1.0, 1.0, 0.0, 0.8, 0.6)  # beyond the safety
+        assert np.all(near > 0) and np.all(far == 0)
+        k = np.arange(8)
+        Y = np.stack([(k >> 2) & 1, (k >> 1) & 1, k & 1], axis=1).astype(bool)
+        X = np.concatenate([np.where(Y[:, [j]], near, far) for j in range(3)], axis=1)
+        assert net.predict(X).tolist() == Y.tolist()
+
+
 def test_nn2_training_set_covers_the_six_classes():
     v, c = nets.nn2_training_set(40, rng=3)
     assert v.shape == (240,) and np.all(c != 0)
