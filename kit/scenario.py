@@ -14,15 +14,22 @@ Every optional section defaults to the paper's values (Achour et al., sec. 3
 and sec. 8; DESIGN.md sec. 2): a grid of 75 x 45 cells of 0.65 ft, a 25 deg
 beam, R_min = 9.45 mm, R_max = 8 m, one scan from (10.5, 10.5).
 
-The file is read with PyYAML's safe loader only: a tag that would construct a
-Python object (``!!python/object/apply:os.system``) is refused before anything
-is built, so a scenario file can never run code.  The one way a scenario runs
-code is by naming a world class by a dotted path (``world: pkg.module:Class``),
-which imports that module, as the user asked.
+The file is read with PyYAML's safe loader only (:class:`Loader`, a
+``yaml.SafeLoader`` that reads floats as YAML 1.2 does, so ``1e-2`` is the
+number 0.01): a tag that would construct a Python object
+(``!!python/object/apply:os.system``) is refused before anything is built, so a
+scenario file can never run code.  The one way a scenario runs code is by
+naming a world class by a dotted path (``world: pkg.module:Class``), which
+imports that module, as the user asked.
 
 Limits that keep a bad file from exhausting memory (each is a module constant):
 :data:`MAX_FILE_BYTES`, :data:`MAX_CELLS`, :data:`MAX_VERTICES`,
-:data:`MAX_OBSTACLES`, :data:`MAX_RAYS`, :data:`MAX_SCANS`.
+:data:`MAX_OBSTACLES`, :data:`MAX_RAYS`, :data:`MAX_SCANS`.  Sizes and rates
+must lie within the physical limits of :data:`LIMITS` (a cell of at least
+1 mm, a speed of at least 1 mm/s, ...), and a run must be able to end: each
+single action (a move, a turn, a 90 deg pan or tilt, a cone's pings) takes less
+than ``robot.max_time``, and a run fires at most :data:`MAX_EMISSIONS`
+emissions.
 
 Examples
 --------
@@ -49,6 +56,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from kit import equations as eq
 from kit import world as kw
 from kit.errors import KitError
 from kit.sensor import Sensor
@@ -69,6 +77,9 @@ __all__ = [
     "MAX_OBSTACLES",
     "MAX_RAYS",
     "MAX_SCANS",
+    "MAX_EMISSIONS",
+    "LIMITS",
+    "Loader",
 ]
 
 #: Largest scenario file read, bytes (a scenario is a few kB of text).
@@ -87,6 +98,43 @@ MAX_RAYS = 1_000
 MAX_SCANS = 100
 #: Most sides of the polygon that approximates a circle.
 MAX_SIDES = 720
+#: Most emissions of one run, robot.max_time / sensor.period: the ping clock
+#: ticks all through the run, one SimPy event per period (3600 s at 100 ms is
+#: 36,000; ten million take about a minute of simulation).
+MAX_EMISSIONS = 10_000_000
+
+#: Physical limits of the sizes and rates a scenario gives, in the file's units:
+#: ``field -> (lowest, highest, unit)``, both ends allowed.  They span what a
+#: real rig could have (an ultrasonic range finder on a small robot, stepper
+#: motors, a PC counting time in microseconds) and keep a run finite: a cell of
+#: 1e-9 m or a speed of 1e-9 m/s gives a room of molecules or a move that never
+#: ends.  ``room.height`` also bounds each obstacle's height.
+LIMITS: dict[str, tuple[float, float, str]] = {
+    "grid.cell": (0.001, 10.0, "m"),  # 1 mm (a table-top model) .. 10 m
+    "room.height": (0.001, 100.0, "m"),
+    "sensor.fov": (1.0, 180.0, "deg"),  # a horn's narrow beam .. a half plane
+    "sensor.rays": (1, MAX_RAYS, ""),
+    "sensor.range_min": (0.0, 50.0, "m"),
+    "sensor.range_max": (0.01, 50.0, "m"),  # 40 kHz fades in air within tens of m
+    "sensor.noise": (0.0, 1.0, "m"),  # sigma; the paper's readings differ < 5 cm
+    "sensor.height": (0.001, 100.0, "m"),
+    "sensor.temperature": (-50.0, 70.0, "degC"),  # air a rig can work in
+    "sensor.period": (0.001, 10.0, "s"),  # emission-reception period (100 ms)
+    "sensor.burst": (25e-6, 1.0, "s"),  # at least one cycle of the 40 kHz wave
+    "sensor.pings": (1, 100, ""),
+    "sensor.resolution": (0.0001, 0.1, "m"),  # one count: 0.1 mm .. 10 cm (1 cm)
+    "model.omega": (1.0, 180.0, "deg"),
+    "model.eps": (0.001, 10.0, "m"),
+    "robot.speed": (0.001, 10.0, "m/s"),  # 1 mm/s .. 36 km/h
+    "robot.turn_time": (0.001, 600.0, "s"),  # per 90 deg turn
+    "robot.pan_step": (0.05, 90.0, "deg"),  # 1/32 microsteps of a 1.8 deg motor
+    "robot.pan_rate": (1.0, 100_000.0, "steps/s"),  # a step of 10 us at most
+    "robot.tilt_step": (0.05, 90.0, "deg"),
+    "robot.tilt_rate": (1.0, 100_000.0, "steps/s"),
+    "robot.max_time": (1.0, 86_400.0, "s"),  # one day of simulated time
+}
+#: Shortest move, m (``robot.step`` cells times ``grid.cell``).
+MIN_MOVE = 0.001
 
 #: The paper's grid (sec. 8): 75 x 45 cells of 0.65 ft.
 PAPER_GRID = {"cols": 75, "rows": 45, "cell": 0.19812}
@@ -146,6 +194,29 @@ _SAFE_TAGS = {
     "tag:yaml.org,2002:" + t
     for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "value")
 }
+
+
+class Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading floats as YAML 1.2 does.
+
+    PyYAML follows YAML 1.1, where a float needs a dot and a signed exponent:
+    ``1e-2``, ``1e9`` and ``1.0e12`` would be read as strings.  This loader adds
+    the YAML 1.2 core schema's float pattern, tried after the integer one (so
+    ``12`` stays an integer), and nothing else: it constructs the same plain
+    data as ``yaml.SafeLoader``, never a Python object.
+
+    Examples
+    --------
+    >>> yaml.load("[1e-2, 1.0e12, -.5, 12, '1e-2']", Loader=Loader)
+    [0.01, 1000000000000.0, -0.5, 12, '1e-2']
+    """
+
+
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
+    list("-+.0123456789"),
+)
 
 
 # --- The objects a scenario becomes ------------------------------------------
@@ -374,13 +445,21 @@ def _read(path: Path, source: str):
     return _parse(text, source)
 
 
+class _Lines(dict):
+    """Field path -> line of a parsed file; ``quoted``: paths of quoted scalars."""
+
+    def __init__(self):
+        super().__init__()
+        self.quoted: set[str] = set()
+
+
 def _parse(text: str, source: str):
-    loader = yaml.SafeLoader(text)
+    loader = Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:
             return None, {}, [f"{source}: is empty (no YAML document in it)"]
-        lines: dict[str, int] = {}
+        lines = _Lines()
         problems: list[str] = []
         _walk(node, "", lines, problems, source, set())
         if problems:
@@ -419,7 +498,8 @@ def _parse(text: str, source: str):
 
 
 def _walk(node, path, lines, problems, source, seen):
-    """Record the line of each field path; refuse tags that build objects."""
+    """Record the line of each field path (and, in a :class:`_Lines`, which
+    values were quoted); refuse tags that build objects."""
     if id(node) in seen:
         return
     seen.add(id(node))
@@ -431,7 +511,10 @@ def _walk(node, path, lines, problems, source, seen):
             "lists, mappings); nothing was run"
         )
         return
-    if isinstance(node, yaml.MappingNode):
+    if isinstance(node, yaml.ScalarNode):
+        if node.style in ("'", '"') and isinstance(lines, _Lines):
+            lines.quoted.add(path)
+    elif isinstance(node, yaml.MappingNode):
         keys = set()
         for key, value in node.value:
             name = key.value if isinstance(key, yaml.ScalarNode) else "?"
@@ -574,6 +657,8 @@ class _Checker:
     def __init__(self, source: str, lines: dict[str, int], default_name: str):
         self.source = source
         self.lines = lines
+        # Paths of the values written in quotes (None: not known, from_dict).
+        self.quoted: set[str] | None = getattr(lines, "quoted", None)
         self.default_name = default_name
         self.problems: list[tuple[str, str]] = []
 
@@ -641,11 +726,12 @@ class _Checker:
         lo_open=False,
         hi_open=False,
         unit="",
+        note="",
     ):
         want = "an integer" if integer else "a number"
         if isinstance(value, bool) or not isinstance(value, int | float):
             hint = ""
-            if isinstance(value, str):
+            if isinstance(value, str) and (self.quoted is None or path in self.quoted):
                 try:
                     float(value)
                     hint = " (write it without quotes)"
@@ -669,9 +755,25 @@ class _Checker:
             else:
                 bound = f"{'<' if hi_open else '<='} {hi:g}"
             u = f" {unit}" if unit else ""
-            self.error(path, f"must be {bound}{u}, got {value!r}")
+            self.error(path, f"must be {bound}{u}, got {value!r}{note}")
             return default
         return value
+
+    def limited(self, data, key, path, default, field=None, integer=False):
+        """The number ``data[key]`` within its physical limits, ``LIMITS[field]``
+        (``field`` defaults to ``path.key``)."""
+        lo, hi, unit = LIMITS[field or f"{path}.{key}"]
+        return self.number(
+            data,
+            key,
+            path,
+            default,
+            integer=integer,
+            lo=lo,
+            hi=hi,
+            unit=unit,
+            note=" (kit.scenario.LIMITS)",
+        )
 
     def positive(self, data, key, path, default, unit="", integer=False):
         return self.number(
@@ -781,7 +883,7 @@ class _Checker:
         self.keys(g, tuple(d), "grid")
         cols = self.positive(g, "cols", "grid", d["cols"], "cells", integer=True)
         rows = self.positive(g, "rows", "grid", d["rows"], "cells", integer=True)
-        cell = self.positive(g, "cell", "grid", d["cell"], "m")
+        cell = self.limited(g, "cell", "grid", d["cell"])
         if cols * rows > MAX_CELLS:
             self.error(
                 "grid",
@@ -870,7 +972,7 @@ class _Checker:
                 else:
                     boundary = poly
         material = self.material(r, "material", "room", d["material"], materials)
-        height = self.positive(r, "height", "room", d["height"], "m")
+        height = self.limited(r, "height", "room", d["height"])
         obstacles = []
         items = r.get("obstacles")
         if items is None:
@@ -949,7 +1051,7 @@ class _Checker:
             if c is not None and rad is not None:
                 poly = kw.circle(c, rad, sides)
         mat = self.material(spec, "material", path, material, materials)
-        h = self.positive(spec, "height", path, height, "m")
+        h = self.limited(spec, "height", path, height, "room.height")
         if poly is None:
             return None
         where = _where(poly, boundary)
@@ -978,43 +1080,39 @@ class _Checker:
         if s is None:
             s = {}
         self.keys(s, tuple(d), "sensor")
-        fov = self.number(
-            s, "fov", "sensor", d["fov"], lo=0, hi=180, lo_open=True, unit="deg"
-        )
-        rays = self.number(
-            s, "rays", "sensor", d["rays"], integer=True, lo=1, hi=MAX_RAYS
-        )
-        rmin = self.number(s, "range_min", "sensor", d["range_min"], lo=0, unit="m")
-        rmax = self.positive(s, "range_max", "sensor", d["range_max"], "m")
+        fov = self.limited(s, "fov", "sensor", d["fov"])
+        rays = self.limited(s, "rays", "sensor", d["rays"], integer=True)
+        rmin = self.limited(s, "range_min", "sensor", d["range_min"])
+        rmax = self.limited(s, "range_max", "sensor", d["range_max"])
         if rmax <= rmin:
             self.error(
                 "sensor.range_max",
                 f"must be greater than sensor.range_min ({rmin:g} m), got {rmax:g} m",
             )
             rmin, rmax = d["range_min"], d["range_max"]
-        noise = self.number(s, "noise", "sensor", d["noise"], lo=0, unit="m")
-        height = self.positive(s, "height", "sensor", d["height"], "m")
-        temp = self.number(
-            s,
-            "temperature",
-            "sensor",
-            d["temperature"],
-            lo=-273.15,
-            lo_open=True,
-            unit="degC",
-        )
+        noise = self.limited(s, "noise", "sensor", d["noise"])
+        height = self.limited(s, "height", "sensor", d["height"])
+        temp = self.limited(s, "temperature", "sensor", d["temperature"])
         misread = self.number(s, "misread", "sensor", d["misread"], lo=0, hi=1)
         pattern = self.string(s, "pattern", "sensor", d["pattern"], PATTERNS)
-        period = self.positive(s, "period", "sensor", d["period"], "s")
-        burst = self.positive(s, "burst", "sensor", d["burst"], "s")
+        period = self.limited(s, "period", "sensor", d["period"])
+        burst = self.limited(s, "burst", "sensor", d["burst"])
         if burst >= period:
             self.error(
                 "sensor.burst",
                 f"the emission ({burst:g} s) must be shorter than sensor.period "
                 f"({period:g} s)",
             )
-        pings = self.number(s, "pings", "sensor", d["pings"], integer=True, lo=1)
-        resolution = self.positive(s, "resolution", "sensor", d["resolution"], "m")
+        round_trip = 2.0 * rmax / float(eq.speed_of_sound(temp))
+        if period < round_trip:
+            self.error(
+                "sensor.period",
+                f"{period:g} s is shorter than the round trip of an echo from "
+                f"sensor.range_max ({rmax:g} m: {round_trip:.3g} s at {temp:g} degC): "
+                "the next emission would fire before the echo is back",
+            )
+        pings = self.limited(s, "pings", "sensor", d["pings"], integer=True)
+        resolution = self.limited(s, "resolution", "sensor", d["resolution"])
         return Sensor(
             fov=math.radians(fov),
             rays=rays,
@@ -1037,10 +1135,8 @@ class _Checker:
         if m is None:
             m = {}
         self.keys(m, tuple(d), "model")
-        omega = self.number(
-            m, "omega", "model", d["omega"], lo=0, hi=180, lo_open=True, unit="deg"
-        )
-        eps = self.positive(m, "eps", "model", d["eps"], "m")
+        omega = self.limited(m, "omega", "model", d["omega"])
+        eps = self.limited(m, "eps", "model", d["eps"])
         k = self.number(m, "k", "model", d["k"], lo=0, hi=1, lo_open=True, hi_open=True)
         update = self.string(m, "update", "model", d["update"], UPDATES)
         no_echo = self.string(m, "no_echo", "model", d["no_echo"], NO_ECHO)
@@ -1083,31 +1179,64 @@ class _Checker:
                 f"{safety:g} cells = {safety * grid.cell:g} m is beyond "
                 f"sensor.range_max ({sensor.range_max:g} m): no echo could block a way",
             )
-        speed = self.positive(r, "speed", "robot", d["speed"], "m/s")
-        turn_time = self.positive(r, "turn_time", "robot", d["turn_time"], "s")
-        pan_step = self.number(
-            r, "pan_step", "robot", d["pan_step"], lo=0, hi=90, lo_open=True, unit="deg"
-        )
+        elif safety * grid.cell <= sensor.range_min:
+            self.error(
+                "robot.safety",
+                f"{safety:g} cells = {safety * grid.cell:g} m is within "
+                f"sensor.range_min ({sensor.range_min:g} m): readings that near are "
+                "rejected, so no echo could block a way",
+            )
+        if step * grid.cell < MIN_MOVE:
+            self.error(
+                "robot.step",
+                f"one move of {step:g} cells is {step * grid.cell:g} m; "
+                f"a move is at least {MIN_MOVE * 1000:g} mm (kit.scenario.MIN_MOVE)",
+            )
+        speed = self.limited(r, "speed", "robot", d["speed"])
+        turn_time = self.limited(r, "turn_time", "robot", d["turn_time"])
+        pan_step = self.limited(r, "pan_step", "robot", d["pan_step"])
         ratio = 90 / pan_step
-        if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-6:
+        if abs(ratio - round(ratio)) > 1e-6:
             self.error(
                 "robot.pan_step",
                 f"{pan_step:g} deg does not divide 90 deg: the pan motor could not "
                 "point right, ahead and left",
             )
-        pan_rate = self.positive(r, "pan_rate", "robot", d["pan_rate"], "steps/s")
-        tilt_step = self.number(
-            r,
-            "tilt_step",
-            "robot",
-            d["tilt_step"],
-            lo=0,
-            hi=90,
-            lo_open=True,
-            unit="deg",
+        pan_rate = self.limited(r, "pan_rate", "robot", d["pan_rate"])
+        tilt_step = self.limited(r, "tilt_step", "robot", d["tilt_step"])
+        tilt_rate = self.limited(r, "tilt_rate", "robot", d["tilt_rate"])
+        max_time = self.limited(r, "max_time", "robot", d["max_time"])
+        self.durations(
+            max_time,
+            sensor,
+            [
+                (
+                    "robot.speed",
+                    f"one move ({step:g} cells = {step * grid.cell:g} m at "
+                    f"{speed:g} m/s)",
+                    step * grid.cell / speed,
+                ),
+                ("robot.turn_time", "one 90 deg turn", turn_time),
+                (
+                    "robot.pan_rate",
+                    f"a 90 deg pan ({round(90 / pan_step)} steps at "
+                    f"{pan_rate:g} steps/s)",
+                    round(90 / pan_step) / pan_rate,
+                ),
+                (
+                    "robot.tilt_rate",
+                    f"a 90 deg tilt ({round(90 / tilt_step)} steps at "
+                    f"{tilt_rate:g} steps/s)",
+                    round(90 / tilt_step) / tilt_rate,
+                ),
+                (
+                    "sensor.pings",
+                    f"a cone's {sensor.pings} pings (one per sensor.period of "
+                    f"{sensor.period:g} s)",
+                    sensor.pings * sensor.period,
+                ),
+            ],
         )
-        tilt_rate = self.positive(r, "tilt_rate", "robot", d["tilt_rate"], "steps/s")
-        max_time = self.positive(r, "max_time", "robot", d["max_time"], "s")
         scans = self.scans(r, grid, room)
         stop = None
         if r.get("stop") is not None:
@@ -1128,6 +1257,26 @@ class _Checker:
             scans=[Scan((x * c, y * c), h) for (x, y), h in scans],
             stop=None if stop is None else (stop[0] * c, stop[1] * c),
         )
+
+    def durations(self, max_time, sensor, actions) -> None:
+        """Check that a run can end: each of ``actions``, (field, what, seconds),
+        takes less than ``max_time`` (the controller looks at the clock between
+        actions), and the ping clock ticks at most MAX_EMISSIONS times."""
+        for path, what, seconds in actions:
+            if seconds >= max_time:
+                self.error(
+                    path,
+                    f"{what} takes {seconds:.3g} s, not less than robot.max_time "
+                    f"({max_time:g} s): the run could not stop in time",
+                )
+        emissions = max_time / sensor.period
+        if emissions > MAX_EMISSIONS:
+            self.error(
+                "robot.max_time",
+                f"{max_time:g} s at one emission per sensor.period ({sensor.period:g}"
+                f" s) is {emissions:.3g} emissions; at most {MAX_EMISSIONS} "
+                "(kit.scenario.MAX_EMISSIONS)",
+            )
 
     def scans(self, r, grid, room):
         items = r.get("scans", _MISSING)

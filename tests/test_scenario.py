@@ -31,7 +31,7 @@ EXPECTED = {
     "unknown_nested_key": [("robot.scans[0].headng", "did you mean 'heading'")],
     "cols_string": [("grid.cols", "must be an integer, got a string")],
     "cols_float": [("grid.cols", "must be an integer")],
-    "cell_negative": [("grid.cell", "must be > 0")],
+    "cell_negative": [("grid.cell", "must be in [0.001, 10] m")],
     "rows_zero": [("grid.rows", "must be > 0")],
     "grid_huge": [("grid", "too large")],
     "polygon_two_points": [("room.obstacles[0].polygon", "at least 3 points")],
@@ -70,7 +70,7 @@ EXPECTED = {
     "yaml_syntax": [(None, "YAML syntax error")],
     "two_documents": [(None, "several YAML documents")],
     "several_problems": [
-        ("sensor.fov", "in (0, 180] deg"),
+        ("sensor.fov", "in [1, 180] deg"),
         ("model.omega", "must be a number, got a string ('thirty')"),
         ("robot.scans[0].start", "outside the room"),
     ],
