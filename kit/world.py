@@ -874,6 +874,13 @@ class PolygonWorld:
         self._c, self._period = sensor.c, sensor.counter_period
         self._range_min, self._range_max = sensor.range_min, sensor.range_max
 
+    def __getstate__(self):
+        # The fan arrays are views of one another, which a copy would not keep:
+        # copies and pickles rebuild them on first use.
+        state = self.__dict__.copy()
+        state["_fans"] = {}
+        return state
+
     # --- the World protocol --------------------------------------------------
 
     def segments(self) -> np.ndarray:
