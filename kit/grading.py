@@ -45,7 +45,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
+from types import CodeType, FrameType, ModuleType
 
 import numpy as np
 import pytest
@@ -60,6 +60,7 @@ __all__ = [
     "agree",
     "same_signature",
     "expect",
+    "guard",
     "load_exercise",
     "find_lessons",
     "find_lessons_dir",
@@ -73,6 +74,11 @@ _LESSON = re.compile(r"^(\d\d)(?:_\w+)?$")
 
 
 # --- The exercises ----------------------------------------------------------------
+
+
+def _reference_mode() -> bool:
+    """Whether ``KIT_GRADE=reference`` asks for the kit's own functions."""
+    return os.environ.get("KIT_GRADE", "").strip().lower() == "reference"
 
 
 def _resolve(target: str):
@@ -101,7 +107,7 @@ def reference(target: str) -> Callable:
     """
 
     def wrap(fn):
-        if os.environ.get("KIT_GRADE", "").strip().lower() == "reference":
+        if _reference_mode():
             return _resolve(target)
         fn.__kit_reference__ = target
         return fn
@@ -193,7 +199,12 @@ def agree(student, ref, *args, hint: str, rtol=1e-7, atol=1e-9, **kwargs):
     --------
     >>> agree(lambda p: 2 * p - 1, lambda p: 2 * p - 1, 0.25, hint="v = 2p - 1")
     -0.5
+
+    Outside ``KIT_GRADE=reference`` the student's call is watched by
+    :func:`guard`: calling ``ref`` itself fails with a hint.
     """
+    if not _reference_mode() and not _guarded(student):
+        student = guard(student, ref)
     got = student(*(_copy(a) for a in args), **{k: _copy(v) for k, v in kwargs.items()})
     want = ref(*(_copy(a) for a in args), **{k: _copy(v) for k, v in kwargs.items()})
     why = _mismatch(got, want, rtol, atol)
@@ -241,6 +252,124 @@ def expect(condition, hint: str) -> None:
     """
     if not bool(np.all(condition)):
         raise GradeFailure(hint)
+
+
+# --- Calls to the kit's own function ---------------------------------------------
+#
+# A student's function must not just call the kit function it re-implements
+# (``return kit.equations.pe_delta(...)``, or ``from kit.equations import
+# pe_delta as ref``).  While a guarded function runs, a profile function
+# (``sys.setprofile``, so only during the student's call) watches for a call
+# whose code object is the reference's: that catches every route to it, an
+# import under another name, ``np.vectorize``, ``functools.partial``, a kit
+# class that calls it.  Other kit functions stay allowed: a later lesson may use
+# an earlier lesson's kit function.
+
+
+@dataclass
+class _Watch:
+    name: str
+    target: str
+    hit: bool = False
+
+    @property
+    def message(self) -> str:
+        return (
+            f"{self.name} calls {self.target}, the function you are asked to "
+            "write: implement the formula yourself"
+        )
+
+
+class _CalledReference(BaseException):
+    """Raised into a student's call at the call of the kit's own function (a
+    ``BaseException`` so that the student's ``except Exception`` lets it by)."""
+
+    def __init__(self, watch: _Watch):
+        super().__init__(watch.message)
+        self.watch = watch
+
+
+#: The reference code objects being watched now, and who watches each.
+_WATCHED: dict[CodeType, _Watch] = {}
+
+
+def _profile(frame, event, arg, _watched=_WATCHED):
+    if event == "call":
+        watch = _watched.get(frame.f_code)
+        if watch is not None:
+            watch.hit = True
+            raise _CalledReference(watch)
+
+
+def _code_of(fn) -> CodeType | None:
+    import inspect
+
+    try:
+        fn = inspect.unwrap(fn)
+    except ValueError:  # a cycle of __wrapped__
+        return None
+    fn = getattr(fn, "__func__", fn)
+    code = getattr(fn, "__code__", None)
+    return code if isinstance(code, CodeType) else None
+
+
+def _guarded(fn) -> bool:
+    return getattr(fn, "__kit_guard__", None) is not None
+
+
+def guard(student: Callable, ref: Callable, *, name=None, target=None) -> Callable:
+    """``student`` wrapped so that a call to the kit's ``ref`` from inside it
+    fails with a hint (:class:`GradeFailure`).
+
+    ``name`` (the student's function) and ``target`` (``ref``'s dotted name)
+    are for the hint.  The watch costs a profile call per function call while
+    the student's function runs, and nothing after it.  A ``ref`` without a
+    code object (a NumPy ufunc, a builtin) is not watched.
+
+    Examples
+    --------
+    >>> import kit.equations as eq
+    >>> def certainty(p):
+    ...     return eq.certainty(p)
+    >>> guard(certainty, eq.certainty)(0.75)
+    Traceback (most recent call last):
+    ...
+    kit.grading.GradeFailure: certainty calls kit.equations.certainty, the \
+function you are asked to write: implement the formula yourself
+    >>> guard(lambda p: 2 * p - 1, eq.certainty)(0.75)
+    0.5
+    """
+    code = _code_of(ref)
+    if code is None:
+        return student
+    name = name or getattr(student, "__name__", "your function")
+    if target is None:
+        target = (
+            f"{getattr(ref, '__module__', '?')}.{getattr(ref, '__qualname__', '?')}"
+        )
+
+    @functools.wraps(student)
+    def guarded(*args, **kwargs):
+        if code in _WATCHED:  # already watched further out (recursion)
+            return student(*args, **kwargs)
+        watch = _WATCHED[code] = _Watch(name, target)
+        previous = sys.getprofile()
+        sys.setprofile(_profile)
+        try:
+            result = student(*args, **kwargs)
+        except BaseException:
+            if watch.hit:  # whatever the student's code made of it
+                raise GradeFailure(watch.message) from None
+            raise
+        finally:
+            sys.setprofile(previous)
+            del _WATCHED[code]
+        if watch.hit:  # caught and swallowed by a bare except
+            raise GradeFailure(watch.message)
+        return result
+
+    guarded.__kit_guard__ = code
+    return guarded
 
 
 # --- Finding lessons and exercises ----------------------------------------------
@@ -317,11 +446,16 @@ def exercise_path(lesson_dir: Path) -> Path | None:
     """
     lesson_dir = Path(lesson_dir)
     submission = os.environ.get("KIT_SUBMISSION")
-    if submission and os.environ.get("KIT_GRADE", "").lower() != "reference":
+    if submission and not _reference_mode():
         for p in _exercise_candidates(Path(submission), lesson_dir.name):
             if p.is_file():
                 return p
         return None
+    return _lesson_exercise(lesson_dir)
+
+
+def _lesson_exercise(lesson_dir: Path) -> Path | None:
+    """The lesson's own ``exercise.py`` (the stubs, when grading a class)."""
     own = lesson_dir / "exercise.py"
     if own.is_file():
         return own
@@ -334,6 +468,59 @@ def exercise_path(lesson_dir: Path) -> Path | None:
 
 
 _LOADED: dict[Path, ModuleType | ExerciseError] = {}
+
+
+def stub_targets(path: Path | None) -> dict[str, str]:
+    """The ``@reference("module:name")`` targets of an exercise file's
+    functions, by function name, read without importing it.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> stub_targets(Path(__file__).parents[1] / "lessons/00_kit_and_paper/exercise.py")
+    {'certainty': 'kit.equations:certainty'}
+    """
+    import ast
+
+    try:
+        tree = ast.parse(Path(path).read_text(encoding="utf-8"))
+    except (OSError, SyntaxError, ValueError, TypeError):
+        return {}
+    out = {}
+    for node in tree.body:
+        if not isinstance(node, ast.FunctionDef):
+            continue
+        for deco in node.decorator_list:
+            if (
+                isinstance(deco, ast.Call)
+                and getattr(deco.func, "id", getattr(deco.func, "attr", None))
+                == "reference"
+                and deco.args
+                and isinstance(deco.args[0], ast.Constant)
+                and isinstance(deco.args[0].value, str)
+            ):
+                out[node.name] = deco.args[0].value
+    return out
+
+
+def _guard_module(module: ModuleType, lesson_dir: Path) -> None:
+    """Guard each function of a student's module that re-implements a kit
+    function: the one its lesson's stub names (kept even if the student took
+    the ``@reference`` line out or changed it), else its own ``@reference``."""
+    targets = stub_targets(_lesson_exercise(lesson_dir))
+    for name, obj in list(vars(module).items()):
+        if name.startswith("__") or isinstance(obj, type) or not callable(obj):
+            continue
+        target = targets.get(name) or getattr(obj, "__kit_reference__", None)
+        if not isinstance(target, str) or _guarded(obj):
+            continue
+        try:
+            ref = _resolve(target)
+        except (ImportError, AttributeError, ValueError):
+            continue
+        setattr(
+            module, name, guard(obj, ref, name=name, target=target.replace(":", "."))
+        )
 
 
 def _line_of(exc: BaseException, path: Path) -> str:
@@ -392,6 +579,8 @@ def load_exercise(lesson_dir: Path) -> ModuleType:
             f"{_line_of(exc, path)}"
         )
     else:
+        if not _reference_mode():
+            _guard_module(module, lesson_dir)
         _LOADED[path] = module
         return module
     finally:

@@ -2,13 +2,18 @@
 submissions graded in subprocesses (tests/fixtures/submissions)."""
 
 import csv
+import functools
+import importlib
+import inspect
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from kit import equations as eq
 from kit import grading
 from kit.cli import main
 from kit.errors import KitError
@@ -28,6 +33,7 @@ EXPECTED = {
     "frank": (8, 0),  # counter_counts calls sys.exit; 05 exits at import
     "gina": (0, 8),  # no exercise for 01; 05 as a flat exercise_05.py
     "hank": (10, 8),  # speed_of_sound calls os._exit
+    "ivan": (4, 0),  # calls the kit's own functions; range_from_tof another one
 }
 
 
@@ -98,6 +104,154 @@ def test_exercise_layouts(tmp_path, monkeypatch):
         assert grading.exercise_path(lesson) == tmp_path / found
     monkeypatch.setenv("KIT_SUBMISSION", str(tmp_path / "c"))
     assert grading.exercise_path(lesson) is None
+
+
+# --- calling the kit's own function --------------------------------------------
+
+COPIED = (
+    r"certainty calls kit\.equations\.certainty, the function you are asked to write"
+)
+
+
+def _alias(p):
+    from kit.equations import certainty as ref
+
+    return ref(p)
+
+
+def _swallowed(p):
+    try:
+        return eq.certainty(p)
+    except:  # noqa: E722
+        return 2 * p - 1
+
+
+def _reraised(p):
+    try:
+        return eq.certainty(p)
+    except BaseException as exc:
+        raise ValueError("something else") from exc
+
+
+def _caught(p):
+    try:
+        return eq.certainty(p)
+    except Exception:
+        return 2 * p - 1
+
+
+ROUTES = {
+    "attribute": lambda p: eq.certainty(p),
+    "alias": _alias,
+    "importlib": lambda p: importlib.import_module("kit.equations").certainty(p),
+    "vectorize": lambda p: np.vectorize(eq.certainty)(p),
+    "partial": lambda p: functools.partial(eq.certainty)(p),
+    "bare except": _swallowed,
+    "reraised": _reraised,
+    "except Exception": _caught,
+}
+
+
+@pytest.mark.parametrize("route", ROUTES)
+def test_guard_catches_every_route_to_the_reference(route):
+    student = grading.guard(ROUTES[route], eq.certainty, name="certainty")
+    with pytest.raises(grading.GradeFailure, match=COPIED):
+        student(np.array([0.25, 0.5]))
+    with pytest.raises(grading.GradeFailure, match=COPIED[len("certainty ") :]):
+        grading.agree(ROUTES[route], eq.certainty, 0.75, hint="v = 2p - 1")
+
+
+def test_guard_allows_other_kit_functions():
+    def p_empty(delta, theta, r, eps, rmin, omega):
+        return eq.pe_delta(delta, r, eps, rmin) * eq.pe_theta(theta, omega)
+
+    args = (np.linspace(0, 2, 9), np.linspace(-0.3, 0.3, 9), 2.0, 0.2, 0.01, 0.5)
+    got = grading.guard(p_empty, eq.p_empty)(*args)
+    assert np.array_equal(got, eq.p_empty(*args))
+    grading.agree(p_empty, eq.p_empty, *args, hint="PE(delta) PE(theta)")
+
+
+def test_guard_names_the_inner_function_and_restores_the_profiler():
+    calls = []
+
+    def outer_profile(frame, event, arg):
+        calls.append(event)
+
+    pe_delta = grading.guard(
+        lambda d, r, eps, rmin=0.00945: eq.pe_delta(d, r, eps, rmin),
+        eq.pe_delta,
+        name="pe_delta",
+        target="kit.equations.pe_delta",
+    )
+
+    def p_empty(delta, theta, r, eps, rmin, omega):
+        return pe_delta(delta, r, eps, rmin) * eq.pe_theta(theta, omega)
+
+    sys.setprofile(outer_profile)
+    try:
+        with pytest.raises(grading.GradeFailure, match="^pe_delta calls kit"):
+            grading.guard(p_empty, eq.p_empty)(1.0, 0.0, 2.0, 0.2, 0.01, 0.5)
+        assert grading.guard(lambda p: 2 * p - 1, eq.certainty)(0.5) == 0.0
+        restored = sys.getprofile()
+    finally:
+        sys.setprofile(None)
+    assert restored is outer_profile
+    assert grading._WATCHED == {}
+
+
+def test_guard_passes_the_students_own_errors():
+    def stub(p):
+        raise NotImplementedError
+
+    with pytest.raises(NotImplementedError):
+        grading.guard(stub, eq.certainty)(0.5)
+
+
+def _lesson_with(root: Path, body: str, decorated=True) -> Path:
+    lesson = root / "00_kit_and_paper"
+    shutil.copytree(LESSONS / lesson.name, lesson)
+    deco = '@reference("kit.equations:certainty")\n' if decorated else ""
+    (lesson / "exercise.py").write_text(
+        "import kit.equations\nfrom kit.grading import reference\n\n\n"
+        f"{deco}def certainty(p):\n    {body}\n"
+    )
+    return lesson
+
+
+def test_load_exercise_guards_in_student_mode_only(tmp_path, monkeypatch):
+    monkeypatch.delenv("KIT_SUBMISSION", raising=False)
+    monkeypatch.setenv("KIT_GRADE", "reference")
+    ref = grading.load_exercise(_lesson_with(tmp_path / "a", "return 0"))
+    assert ref.certainty is eq.certainty
+    monkeypatch.delenv("KIT_GRADE")
+    ex = grading.load_exercise(
+        _lesson_with(tmp_path / "b", "return kit.equations.certainty(p)")
+    )
+    assert str(inspect.signature(ex.certainty)) == "(p)"
+    with pytest.raises(grading.GradeFailure, match=COPIED):
+        ex.certainty(0.5)
+
+
+def test_load_exercise_takes_the_target_from_the_lessons_stub(tmp_path, monkeypatch):
+    """A submission without its @reference line is watched all the same."""
+    _lesson_with(tmp_path / "student", "return kit.equations.certainty(p)", False)
+    monkeypatch.delenv("KIT_GRADE", raising=False)
+    monkeypatch.setenv("KIT_SUBMISSION", str(tmp_path / "student"))
+    ex = grading.load_exercise(LESSONS / "00_kit_and_paper")
+    with pytest.raises(grading.GradeFailure, match=COPIED):
+        ex.certainty(0.5)
+
+
+@pytest.mark.parametrize("decorated", [True, False], ids=["reference", "no reference"])
+def test_check_gives_a_copied_function_nothing(tmp_path, decorated):
+    _lesson_with(tmp_path, "return kit.equations.certainty(p)", decorated)
+    records = grading.check("00", tmp_path, timeout=5)
+    assert [(r["name"], r["points"]) for r in records] == [
+        ("test_certainty_worked", 0),
+        ("test_certainty_arrays", 0),
+    ]
+    for r in records:
+        assert r["message"].startswith("certainty calls kit.equations.certainty")
 
 
 # --- kit check ------------------------------------------------------------------
@@ -228,6 +382,8 @@ def test_grade_partly_correct(graded):
         ("frank", L05, "calls sys.exit() (or exit()) when imported", 5),
         ("gina", L01, "no exercise file for lesson 01_time_of_flight", 10),
         ("hank", L01, "this test stopped the grading process", 2),
+        ("ivan", L01, "the function you are asked to write", 7),
+        ("ivan", L05, "hysteresis calls kit.equations.hysteresis, the function", 5),
     ],
 )
 def test_grade_failures_have_hints(graded, student, lesson, words, n):
