@@ -112,9 +112,8 @@ MAX_EMISSIONS = 10_000_000
 LIMITS: dict[str, tuple[float, float, str]] = {
     "grid.cell": (0.001, 10.0, "m"),  # 1 mm (a table-top model) .. 10 m
     "room.height": (0.001, 100.0, "m"),
-    "sensor.fov": (1.0, 180.0, "deg"),  # a horn's narrow beam .. a half plane
+    "sensor.fov": (1.0, 120.0, "deg"),  # a horn's narrow beam .. a bare disc's
     "sensor.rays": (1, MAX_RAYS, ""),
-    "sensor.range_min": (0.0, 50.0, "m"),
     "sensor.range_max": (0.01, 50.0, "m"),  # 40 kHz fades in air within tens of m
     "sensor.noise": (0.0, 1.0, "m"),  # sigma; the paper's readings differ < 5 cm
     "sensor.height": (0.001, 100.0, "m"),
@@ -123,7 +122,7 @@ LIMITS: dict[str, tuple[float, float, str]] = {
     "sensor.burst": (25e-6, 1.0, "s"),  # at least one cycle of the 40 kHz wave
     "sensor.pings": (1, 100, ""),
     "sensor.resolution": (0.0001, 0.1, "m"),  # one count: 0.1 mm .. 10 cm (1 cm)
-    "model.omega": (1.0, 180.0, "deg"),
+    "model.omega": (1.0, 120.0, "deg"),  # eqs (6), (9): |theta| <= omega / 2
     "model.eps": (0.001, 10.0, "m"),
     "robot.speed": (0.001, 10.0, "m/s"),  # 1 mm/s .. 36 km/h
     "robot.turn_time": (0.001, 600.0, "s"),  # per 90 deg turn
@@ -1082,7 +1081,7 @@ class _Checker:
         self.keys(s, tuple(d), "sensor")
         fov = self.limited(s, "fov", "sensor", d["fov"])
         rays = self.limited(s, "rays", "sensor", d["rays"], integer=True)
-        rmin = self.limited(s, "range_min", "sensor", d["range_min"])
+        rmin = self.number(s, "range_min", "sensor", d["range_min"], lo=0, unit="m")
         rmax = self.limited(s, "range_max", "sensor", d["range_max"])
         if rmax <= rmin:
             self.error(
@@ -1212,7 +1211,8 @@ class _Checker:
             [
                 (
                     "robot.speed",
-                    f"one move ({step:g} cells = {step * grid.cell:g} m at "
+                    f"one move ({step:g} {'cell' if step == 1 else 'cells'} = "
+                    f"{step * grid.cell:g} m at "
                     f"{speed:g} m/s)",
                     step * grid.cell / speed,
                 ),
@@ -1266,7 +1266,7 @@ class _Checker:
             if seconds >= max_time:
                 self.error(
                     path,
-                    f"{what} takes {seconds:.3g} s, not less than robot.max_time "
+                    f"{what} takes {seconds:.4g} s, not less than robot.max_time "
                     f"({max_time:g} s): the run could not stop in time",
                 )
         emissions = max_time / sensor.period

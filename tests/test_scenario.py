@@ -70,11 +70,29 @@ EXPECTED = {
     "yaml_syntax": [(None, "YAML syntax error")],
     "two_documents": [(None, "several YAML documents")],
     "several_problems": [
-        ("sensor.fov", "in [1, 180] deg"),
+        ("sensor.fov", "in [1, 120] deg"),
         ("model.omega", "must be a number, got a string ('thirty')"),
         ("robot.scans[0].start", "outside the room"),
     ],
     "not_a_mapping": [(None, "must be a mapping of sections")],
+    # physical limits (kit.scenario.LIMITS) and a run that can end
+    "cell_tiny": [("grid.cell", "must be in [0.001, 10] m, got 1e-09")],
+    "speed_tiny": [("robot.speed", "must be in [0.001, 10] m/s, got 1e-09")],
+    "move_longer_than_max_time": [
+        ("robot.speed", "takes 200 s, not less than robot.max_time (100 s)")
+    ],
+    "pan_longer_than_max_time": [
+        ("robot.pan_rate", "a 90 deg pan (1800 steps at 1 steps/s) takes 1800 s")
+    ],
+    "too_many_emissions": [("robot.max_time", "kit.scenario.MAX_EMISSIONS")],
+    "period_shorter_than_echo": [("sensor.period", "before the echo is back")],
+    "safety_within_range_min": [("robot.safety", "within sensor.range_min")],
+    "step_tiny": [("robot.step", "a move is at least 1 mm")],
+    "temperature_too_hot": [("sensor.temperature", "in [-50, 70] degC, got 300")],
+    "burst_too_short": [("sensor.burst", "in [2.5e-05, 1] s, got 1e-06")],
+    "noise_quoted": [
+        ("sensor.noise", "got a string ('1e-2') (write it without quotes)")
+    ],
     # problems of the whole file: no field, no line
     "empty": [(None, "is empty")],
     "binary": [(None, "is a binary file")],
@@ -467,3 +485,173 @@ def test_a_world_class_that_fails_is_reported(tmp_path, monkeypatch):
 def test_load_takes_str_and_path():
     path = ROOT / "scenarios" / "tiny_room.yaml"
     assert ks.load(os.fspath(path)).grid == ks.load(path).grid
+
+
+# --- YAML 1.2 floats ---------------------------------------------------------------
+
+
+def test_exponent_floats_are_numbers_as_in_yaml_1_2(tmp_path):
+    # PyYAML alone (YAML 1.1) reads all three as strings.
+    assert yaml.safe_load("[1e-2, 1e9, 1.0e12]") == ["1e-2", "1e9", "1.0e12"]
+    path = tmp_path / "floats.yaml"
+    path.write_text(
+        "grid: {cols: 20, rows: 15, cell: 2e-1}\n"
+        "sensor: {noise: 1e-2, burst: 15E-4, period: 1.0e-1, range_max: 8e0}\n"
+        "robot: {max_time: 1e3, scans: [{start: [4, 4], heading: -.5}]}\n"
+    )
+    s = ks.load(path)
+    assert s.sensor.noise == 0.01 and isinstance(s.sensor.noise, float)
+    assert (s.grid.cell, s.sensor.burst, s.sensor.period) == (0.2, 0.0015, 0.1)
+    assert (s.sensor.range_max, s.robot.max_time) == (8.0, 1000.0)
+    assert s.robot.scans[0].heading == pytest.approx(math.radians(-0.5))
+    # integers stay integers
+    assert s.grid.cols == 20 and isinstance(s.grid.cols, int)
+
+
+def test_a_big_exponent_float_is_a_number_out_of_its_limits(tmp_path):
+    path = tmp_path / "far.yaml"
+    path.write_text("sensor: {range_max: 1.0e12}\n")
+    (problem,) = ks.validate(path)
+    assert problem == (
+        f"{path}:1: sensor.range_max: must be in [0.01, 50] m, "
+        "got 1000000000000.0 (kit.scenario.LIMITS)"
+    )
+
+
+def test_the_quotes_hint_is_given_only_for_quoted_values(tmp_path):
+    path = tmp_path / "strings.yaml"
+    path.write_text('sensor: {noise: "1e-2", range_max: inf}\n')
+    rmax, noise = ks.validate(path)  # in the order the sensor is checked
+    assert noise.endswith(
+        "sensor.noise: must be a number, got a string ('1e-2') (write it without "
+        "quotes)"
+    )
+    # inf unquoted is a YAML string too, but not because of quotes
+    assert rmax.endswith("sensor.range_max: must be a number, got a string ('inf')")
+    # from a Python mapping the kit cannot tell, and gives the hint
+    with pytest.raises(KitError, match=r"\('1e-2'\) \(write it without quotes\)"):
+        ks.from_dict({"sensor": {"noise": "1e-2"}})
+
+
+def test_the_loader_is_still_a_safe_loader(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert issubclass(ks.Loader, yaml.SafeLoader)
+    text = (BAD / "python_tag.yaml").read_text()
+    with pytest.raises(yaml.constructor.ConstructorError, match="python/object"):
+        yaml.load(text, Loader=ks.Loader)
+    assert not (tmp_path / "KIT_TAG_WAS_RUN").exists()
+    # and PyYAML's own safe loader is left as it was
+    assert yaml.safe_load("1e-2") == "1e-2"
+
+
+# --- physical limits -----------------------------------------------------------------
+
+_BASE = {"grid": {"cols": 20, "rows": 15, "cell": 0.2},
+         "robot": {"scans": [{"start": [4, 4]}]}}  # fmt: skip
+# What else a field at one of its limits needs to make a valid scenario.
+_AT_LIMIT_NEEDS = {
+    ("grid.cell", "lo"): {"robot": {"safety": 10}},  # 1 cm: beyond range_min
+    ("grid.cell", "hi"): {"sensor": {"range_max": 50, "period": 0.3}},
+    ("sensor.range_max", "lo"): {
+        "grid": {"cell": 0.001},
+        "sensor": {"range_min": 0.001},
+        "robot": {"safety": 5},
+    },
+    ("sensor.range_max", "hi"): {"sensor": {"period": 0.3}},  # echo from 50 m
+    ("sensor.period", "lo"): {
+        "grid": {"cell": 0.02},
+        "sensor": {"burst": 0.0005, "range_max": 0.15},
+    },
+    ("sensor.burst", "hi"): {"sensor": {"period": 2}},
+    ("robot.max_time", "lo"): {"robot": {"speed": 1, "turn_time": 0.5}},
+}
+
+
+def _with(field, value, end):
+    data = {k: dict(v) for k, v in _BASE.items()}
+    for section, values in _AT_LIMIT_NEEDS.get((field, end), {}).items():
+        data.setdefault(section, {}).update(values)
+    section, key = field.split(".")
+    data.setdefault(section, {})[key] = value
+    return data
+
+
+@pytest.mark.parametrize("field", sorted(ks.LIMITS))
+def test_each_size_and_rate_has_physical_limits(field):
+    lo, hi, unit = ks.LIMITS[field]
+    for end, value in (("lo", lo), ("hi", hi)):
+        ks.from_dict(_with(field, value, end))  # both ends are allowed
+    integer = isinstance(lo, int) and isinstance(hi, int)
+    outside = (
+        (lo - 1, hi + 1)
+        if integer
+        else (lo - max(abs(lo), 1) * 1e-3, hi + max(abs(hi), 1) * 1e-3)
+    )
+    for end, value in zip(("lo", "hi"), outside, strict=True):
+        with pytest.raises(KitError) as err:
+            ks.from_dict(_with(field, value, end))
+        u = f" {unit}" if unit else ""
+        assert (
+            f"<dict>: {field}: must be in [{lo:g}, {hi:g}]{u}, got {value!r} "
+            "(kit.scenario.LIMITS)"
+        ) in str(err.value)
+
+
+def test_an_obstacle_height_has_the_rooms_limits():
+    obstacle = {"rect": {"x": 10, "y": 5, "w": 2, "h": 2}, "height": 1e-4}
+    with pytest.raises(KitError, match=r"room.obstacles\[0\].height: must be in "):
+        ks.from_dict({**_BASE, "room": {"obstacles": [obstacle]}})
+
+
+def test_every_action_must_end_within_max_time():
+    fast = {"speed": 1.0, "turn_time": 0.5}  # a move of 0.2 m takes 0.2 s
+    ks.from_dict({**_BASE, "robot": {**_BASE["robot"], **fast, "max_time": 1}})
+    cases = {
+        "robot.speed": {"speed": 0.2},  # 1 s
+        "robot.turn_time": {"turn_time": 1.0},
+        "robot.pan_rate": {"pan_rate": 50},  # 50 steps of 1.8 deg
+        "robot.tilt_rate": {"tilt_rate": 50},
+    }
+    for field, change in cases.items():
+        robot = {**_BASE["robot"], **fast, **change, "max_time": 1}
+        with pytest.raises(KitError) as err:
+            ks.from_dict({**_BASE, "robot": robot})
+        assert str(err.value).startswith(f"<dict>: {field}: "), str(err.value)
+        assert "not less than robot.max_time (1 s)" in str(err.value)
+    robot = {**_BASE["robot"], **fast, "max_time": 1}
+    with pytest.raises(KitError, match=r"sensor.pings: a cone's 10 pings .* takes 1 s"):
+        ks.from_dict({**_BASE, "robot": robot, "sensor": {"pings": 10}})
+
+
+def _limits_room(end):
+    """A scenario with as many sizes and rates as can be at one end of LIMITS."""
+    lo = {k: v[0] for k, v in ks.LIMITS.items()}
+    hi = {k: v[1] for k, v in ks.LIMITS.items()}
+    v = lo if end == "lo" else hi
+    data = {"room": {"height": v["room.height"]}, "sensor": {}, "model": {},
+            "robot": {"step": 1, "safety": 3}}  # fmt: skip
+    for field, value in v.items():
+        section, key = field.split(".")
+        data.setdefault(section, {})[key] = value
+    data["grid"] = {"cols": 20, "rows": 15, "cell": v["grid.cell"]}
+    if end == "lo":  # a 1 s move at 1 mm/s, a 90 deg pan of 1800 steps
+        data["robot"].update(max_time=60, pan_rate=100_000, tilt_rate=100_000)
+        data["sensor"]["range_min"] = 0.0
+        data["robot"]["scans"] = [{"start": [10, 7], "heading": 0}]
+    else:  # a 1000 s cone of 100 pings, and an obstacle to map
+        data["sensor"].update(range_min=0.5, misread=1.0)
+        data["robot"]["scans"] = [{"start": [5, 5], "heading": 0}]
+        box = {"rect": {"x": 12, "y": 5, "w": 3, "h": 3}, "height": 100}
+        data["room"]["obstacles"] = [box]
+    return data
+
+
+@pytest.mark.parametrize("end", ["lo", "hi"])
+def test_a_room_at_the_limits_runs_to_its_end(end):
+    from kit import sim
+
+    s = ks.from_dict(_limits_room(end))
+    result = sim.run(s)
+    assert result.metrics["scan_ends"] in (["repeat"], ["max_time"])
+    assert result.metrics["sim_time_s"] <= 8 * s.robot.max_time
+    assert result.metrics["readings"] > 0
