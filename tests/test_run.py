@@ -262,3 +262,67 @@ def test_seed_and_realtime_options(tmp_path):
     # Paced: at least 1 ms of wall clock per simulated second.
     assert m["wall_time_s"] >= 0.001 * m["sim_time_s"]
     assert m["realtime_factor"] <= 1000
+
+
+# --- the command line's errors: one message, exit 2 --------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (["run", str(TINY), "--seed", "-5"], "--seed"),
+        (["run", str(TINY), "--seed", "1.5"], "--seed"),
+        (["train", "nn2", "--seed", "-1"], "--seed"),
+        (["rig", "emulate", str(TINY), "--seed", "-1"], "--seed"),
+        (["rig", "emulate", str(TINY), "--fault-seed", "-3"], "--fault-seed"),
+    ],
+)
+def test_a_negative_seed_is_refused_before_anything_runs(
+    args, option, capsys, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    value = args[args.index(option) + 1]
+    assert f"error: argument {option}: must be an integer >= 0, got '{value}'" in err
+    assert "Traceback" not in err and "ValueError" not in err
+    assert list(tmp_path.iterdir()) == []  # nothing trained, run or written
+
+
+def test_seed_zero_is_a_seed():
+    from kit.cli import seed
+
+    assert seed("0") == 0 and seed("12345") == 12345
+
+
+def test_a_scenario_out_of_its_limits_stops_kit_run(tmp_path, capsys):
+    bad = Path(__file__).resolve().parent / "scenarios_bad" / "speed_tiny.yaml"
+    assert main(["run", str(bad), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"kit run: {bad}:6: robot.speed: must be in [0.001, 10] m/s")
+    assert not (tmp_path / "o").exists()
+
+
+def test_doctor_says_an_emulator_without_delays_has_no_timings(capsys):
+    from kit.rig import emulator
+
+    with emulator.from_scenario(ks.load(TINY), time_scale=0.0).start() as emu:
+        assert main(["rig", "doctor", emu.port, "--timeout", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "no delays: the rig answers at once" in out
+    assert "2000000000" not in out and "steps/s," not in out  # no placeholder rate
+    assert "emission period 0 ms" not in out
+    assert "pan: 200 steps/rev, travel" in out
+    assert "the rig is ready" in out
+
+
+def test_doctor_shows_the_timings_of_a_timed_rig(capsys):
+    from kit.rig import emulator
+
+    with emulator.from_scenario(ks.load(TINY), time_scale=1.0).start() as emu:
+        assert main(["rig", "doctor", emu.port, "--timeout", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "pan: 200 steps/rev at 200 steps/s" in out
+    assert "emission period 100 ms" in out and "no delays" not in out

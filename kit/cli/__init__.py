@@ -27,6 +27,18 @@ def add_folder_option(parser, flag: str, help: str) -> None:
     parser.add_argument(flag, type=Path, default=None, metavar="DIR", help=help)
 
 
+def seed(text: str) -> int:
+    """The type of a ``--seed N`` option: an integer >= 0, as NumPy's generators
+    take (argparse says what is wrong and exits 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="kit",

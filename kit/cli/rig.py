@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from kit.cli import add_folder_option
+from kit.cli import add_folder_option, seed
 from kit.errors import KitError
 
 
@@ -59,12 +59,12 @@ def register(subparsers) -> None:
     emulate.add_argument("scenario", type=Path, metavar="SCENARIO")
     emulate.add_argument(
         "--seed",
-        type=int,
+        type=seed,
         default=None,
         help="seed of the echoes (default: scenario's)",
     )
     emulate.add_argument(
-        "--fault-seed", type=int, default=0, help="seed of the faults (default 0)"
+        "--fault-seed", type=seed, default=0, help="seed of the faults (default 0)"
     )
     emulate.add_argument(
         "--garble",
@@ -254,15 +254,26 @@ def cmd_doctor(args) -> int:
         f"  firmware: {d.model} {d.firmware}, protocol {d.major} (the kit speaks 1): OK"
     )
     c = d.config
+    # A rig that reports no emission period answers at once: an emulator
+    # started with --time-scale 0 (its step rates are then a placeholder).
+    timed = c["period_ms"] > 0
+    rate = f" at {c['pan_rate']} steps/s" if timed else ""
     say(
-        f"  pan: {c['pan_steps_per_rev']} steps/rev at {c['pan_rate']} steps/s, "
+        f"  pan: {c['pan_steps_per_rev']} steps/rev{rate}, "
         f"travel {c['pan_min']}..{c['pan_max']}; tilt: {c['tilt_steps_per_rev']} "
         f"steps/rev, travel {c['tilt_min']}..{c['tilt_max']}"
     )
+    period = f", emission period {c['period_ms']} ms" if timed else ""
     say(
-        f"  counter period {c['counter_period_ns']} ns, emission period "
-        f"{c['period_ms']} ms, base {'fitted' if c['base'] else 'none'}"
+        f"  counter period {c['counter_period_ns']} ns{period}, "
+        f"base {'fitted' if c['base'] else 'none'}"
     )
+    if not timed:
+        say(
+            "  no delays: the rig answers at once, without the firmware's timings "
+            "(an emulator started with --time-scale 0), so it has no step rates "
+            "or emission period to show"
+        )
     T_ns = round(sensor.counter_period * 1e9)
     if abs(c["counter_period_ns"] - T_ns) > 0.01 * T_ns:
         say(

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from kit.cli import add_folder_option
+from kit.cli import add_folder_option, seed
 from kit.errors import KitError
 
 #: The marker file present while a run writes into its folder.
@@ -39,7 +39,7 @@ def register(subparsers) -> None:
     add_folder_option(p, "--out", "output folder (default: runs/<scenario file stem>/)")
     p.add_argument(
         "--seed",
-        type=int,
+        type=seed,
         default=None,
         metavar="N",
         help="seed of the run's random draws (default: the scenario's seed)",

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from kit.cli import seed
 from kit.errors import KitError
 
 
@@ -33,7 +34,7 @@ def register(subparsers):
     )
     p.add_argument("net", choices=("nn1", "nn2"), help="which network to train")
     p.add_argument(
-        "--seed", type=int, default=0, help="random seed (default 0, as shipped)"
+        "--seed", type=seed, default=0, help="random seed (default 0, as shipped)"
     )
     p.add_argument(
         "--out",
