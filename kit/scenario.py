@@ -100,7 +100,7 @@ MAX_SCANS = 100
 MAX_SIDES = 720
 #: Most emissions of one run, robot.max_time / sensor.period: the ping clock
 #: ticks all through the run, one SimPy event per period (3600 s at 100 ms is
-#: 36,000; ten million take about a minute of simulation).
+#: 36,000; ten million take some 40 s of simulation on one core).
 MAX_EMISSIONS = 10_000_000
 
 #: Physical limits of the sizes and rates a scenario gives, in the file's units:
