@@ -45,7 +45,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import CodeType, FrameType, ModuleType
+from types import CodeType, ModuleType
 
 import numpy as np
 import pytest
@@ -64,6 +64,7 @@ __all__ = [
     "load_exercise",
     "find_lessons",
     "find_lessons_dir",
+    "scenarios_dir",
     "check",
     "grade",
 ]
@@ -421,6 +422,35 @@ def find_lessons_dir(hint: str | Path | None = None) -> Path:
         if d.is_dir() and find_lessons(d):
             return d.resolve()
     raise KitError("no lessons folder found here; pass --lessons DIR")
+
+
+def scenarios_dir(lesson_dir: str | Path = ".") -> Path:
+    """The folder of the kit's scenario files, for a lesson's notebook.
+
+    A notebook runs in its lesson's folder (``lesson_dir``, default the
+    current one): the first of ``scenarios/`` beside the lessons folder (the
+    repository's layout, or a copy of it) and ``scenarios/`` in the kit's
+    source tree, that holds ``*.yaml`` files.  Raises :class:`KitError` naming
+    both places if neither does.
+
+    Examples
+    --------
+    >>> (scenarios_dir() / "tiny_room.yaml").is_file()
+    True
+    """
+    here = Path(lesson_dir).resolve()
+    candidates = [
+        here.parent.parent / "scenarios",
+        Path(__file__).resolve().parents[1] / "scenarios",
+    ]
+    for d in candidates:
+        if d.is_dir() and any(d.glob("*.yaml")):
+            return d
+    places = " nor ".join(str(d) for d in dict.fromkeys(candidates))
+    raise KitError(
+        f"no scenario files (scenarios/*.yaml) in {places}: copy the kit's "
+        "scenarios/ folder beside your lessons/ folder"
+    )
 
 
 def _exercise_candidates(root: Path, lesson: str) -> list[Path]:

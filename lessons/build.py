@@ -187,11 +187,10 @@ The paper's two runs map rooms of 75 × 45 cells, 0.65 ft (0.19812 m) on a side.
 kit describes them in scenario files; here is the divided room, drawn by the kit's
 world model (lesson 03 builds it).
 %% code
-from pathlib import Path
-
 from kit import scenario
+from kit.grading import scenarios_dir
 
-scenarios = Path("..").resolve().parent / "scenarios"
+scenarios = scenarios_dir()
 room = scenario.load(scenarios / "divided_room.yaml")
 fig, ax = plt.subplots(figsize=(7, 4.5))
 room.world.draw(ax)
@@ -868,12 +867,11 @@ Now a whole room: the tiny room of the kit (lesson 03 builds such worlds), read 
 a few places with 15 % misreadings (a random range in place of the true one), fused
 by `kit.grid` with the paper's rule and with log-odds clamping.
 %% code
-from pathlib import Path
-
 from kit import scenario
+from kit.grading import scenarios_dir
 from kit.grid import OccupancyGrid
 
-tiny = scenario.load(Path("..").resolve().parent / "scenarios" / "tiny_room.yaml")
+tiny = scenario.load(scenarios_dir() / "tiny_room.yaml")
 g = tiny.grid
 rng = np.random.default_rng(3)
 maps = {rule: OccupancyGrid(g.cols, g.rows, g.cell, **{**tiny.model, "update": rule})
@@ -1185,11 +1183,10 @@ The whole loop, simulated (lesson 08 opens it up): at each position the robot re
 its three cones, puts them on the map, gives NN1 the 12 arc cells and moves one step
 the way `choose_direction` says. The tiny room of the kit, one scan:
 %% code
-from pathlib import Path
-
 from kit import scenario, sim
+from kit.grading import scenarios_dir
 
-tiny = scenario.load(Path("..").resolve().parent / "scenarios" / "tiny_room.yaml")
+tiny = scenario.load(scenarios_dir() / "tiny_room.yaml")
 result = sim.run(tiny)
 traj = result.trajectory
 fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -1287,11 +1284,10 @@ for t, what in log:
 pan 0°, 90°, 180°), each read twice, then NN1's move. Every event is logged; here is
 one position's scan on a time axis.
 %% code
-from pathlib import Path
-
 from kit import report, scenario, sim
+from kit.grading import scenarios_dir
 
-tiny = scenario.load(Path("..").resolve().parent / "scenarios" / "tiny_room.yaml")
+tiny = scenario.load(scenarios_dir() / "tiny_room.yaml")
 result = sim.run(tiny)
 position, i0, i1 = report.timeline_slice(result)
 ev = result.events.arrays()
@@ -1378,13 +1374,12 @@ matrix of cell values for part of the room.
 
 **Exercise 9.1** - implement `dilate` and `matrix_window` in `exercise.py`.
 %% code
-from pathlib import Path
-
 from exercise import dilate, matrix_window
 
 from kit import metrics, report, scenario, sim
+from kit.grading import scenarios_dir
 
-scenarios = Path("..").resolve().parent / "scenarios"
+scenarios = scenarios_dir()
 divided = scenario.load(scenarios / "divided_room.yaml")
 run = sim.run(divided)
 cell = divided.grid.cell
@@ -1551,10 +1546,11 @@ replies, as the host does.
 from pathlib import Path
 
 from kit import scenario
+from kit.grading import scenarios_dir
 from kit.rig import emulator
 from kit.rig import protocol as pr
 
-tiny = scenario.load(Path("..").resolve().parent / "scenarios" / "tiny_room.yaml")
+tiny = scenario.load(scenarios_dir() / "tiny_room.yaml")
 start = tiny.robot.scans[0]
 rig = emulator.RigModel(tiny.world, tiny.sensor, tiny.robot,
                         (*start.start, start.heading), np.random.default_rng(0),

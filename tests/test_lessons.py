@@ -7,6 +7,7 @@ import importlib
 import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -16,6 +17,7 @@ import nbformat
 import pytest
 
 from kit import grading
+from kit.errors import KitError
 
 ROOT = Path(__file__).resolve().parents[1]
 LESSONS = ROOT / "lessons"
@@ -122,9 +124,8 @@ def test_notebooks_are_built_by_build_py():
     assert build.build(check=True) == []
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.parent.name)
-def test_notebook_runs_on_the_reference(path, monkeypatch):
+def _execute(path, monkeypatch):
+    """Run a notebook top to bottom on the reference, in its own folder."""
     from nbclient import NotebookClient
 
     monkeypatch.setenv("KIT_GRADE", "reference")
@@ -146,5 +147,59 @@ def test_notebook_runs_on_the_reference(path, monkeypatch):
         if o.output_type == "error"
     ]
     assert not errors
+    return nb
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.parent.name)
+def test_notebook_runs_on_the_reference(path, monkeypatch):
+    nb = _execute(path, monkeypatch)
     setup = nb.cells[1].outputs
     assert any("grading mode: reference" in o.get("text", "") for o in setup)
+
+
+# --- the scenario files, wherever the lessons are ----------------------------------
+
+
+def _yaml(folder: Path) -> Path:
+    folder.mkdir(parents=True)
+    (folder / "room.yaml").write_text("name: room\n")
+    return folder
+
+
+def test_scenarios_beside_the_lessons(tmp_path):
+    lesson = tmp_path / "course" / "lessons" / "05_hysteresis"
+    lesson.mkdir(parents=True)
+    beside = _yaml(tmp_path / "course" / "scenarios")
+    assert grading.scenarios_dir(lesson) == beside
+
+
+def test_scenarios_from_the_kits_tree(tmp_path):
+    lesson = tmp_path / "lessons" / "05_hysteresis"
+    lesson.mkdir(parents=True)
+    (tmp_path / "scenarios").mkdir()  # no scenario file in it
+    assert grading.scenarios_dir(lesson) == ROOT / "scenarios"
+
+
+def test_no_scenarios_says_where_it_looked(tmp_path, monkeypatch):
+    lesson = tmp_path / "lessons" / "05_hysteresis"
+    lesson.mkdir(parents=True)
+    monkeypatch.setattr(grading, "__file__", str(tmp_path / "site" / "kit" / "x.py"))
+    with pytest.raises(KitError) as err:
+        grading.scenarios_dir(lesson)
+    assert str(err.value) == (
+        f"no scenario files (scenarios/*.yaml) in {tmp_path / 'scenarios'} nor "
+        f"{tmp_path / 'site' / 'scenarios'}: copy the kit's scenarios/ folder "
+        "beside your lessons/ folder"
+    )
+
+
+@pytest.mark.slow
+def test_a_notebook_runs_in_a_copy_of_the_lessons(tmp_path, monkeypatch):
+    """Lesson 05 loads the tiny room from a copy of lessons/ outside the
+    repository: the notebook finds the kit's own scenarios."""
+    copy = tmp_path / "lessons"
+    shutil.copytree(LESSONS, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    nb = _execute(copy / "05_hysteresis" / "lesson.ipynb", monkeypatch)
+    loads = [c for c in nb.cells if "scenarios_dir()" in c.source]
+    assert loads and all(c.execution_count for c in loads)
