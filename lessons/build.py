@@ -1082,13 +1082,22 @@ attains a fixed safety distance ... it turns 90° to the left and moves on. The 
 can move along three directions, that is ahead, right and left" (sec. 5). The
 decision is NN1's.
 
-**NN1's inputs** are cells of the map, not raw ranges. The paper started from the
-70 cells inside a cone and found that "with only four data situated in the cone arc,
-we can declare that a region is occupied or empty" (Fig 8): 12 inputs, four on the
-arc of each of the ahead, left and right cones, 0 "if there is no reflected echo
-(the way is free)". **Its outputs** say which ways are obstructed. It was trained on
-the eight patterns of Table 1 and pruned from 12 hidden neurones by weight
-elimination (ref. [18]).
+**NN1's inputs** are probabilities, not raw ranges. The paper started from the 70
+cells inside a cone and found that "with only four data situated in the cone arc, we
+can declare that a region is occupied or empty" (Fig 8): 12 inputs, four on the arc
+of each of the ahead, left and right cones, 0 "if there is no reflected echo (the way
+is free)".
+
+> **Paper note (what NN1 reads).** The paper speaks of "the twelve probability values
+> emanating from the ahead, right and left sensor cones" without saying whether they
+> are the cone's own values or the map's after fusion. The kit gives NN1 the cone's
+> own occupancy probability $P_O$ (eq. 7) at the middle of four sectors of its arc
+> when the echo lies within the safety distance, zeros otherwise. The map's cells will
+> not do: a wall beside the path can look empty in the map (lesson 09) while its echo
+> comes from half a metre away.
+
+**Its outputs** say which ways are obstructed. It was trained on the eight patterns
+of Table 1 and pruned from 12 hidden neurones by weight elimination (ref. [18]).
 
 **Exercise 7.1** - implement `sigmoid`, `table1`, `choose_direction` and
 `weight_elimination` in `exercise.py`.
@@ -1180,8 +1189,8 @@ print(f"the kit's shipped NN1 (kit train nn1): {shipped.architecture}")
 ## A trajectory
 
 The whole loop, simulated (lesson 08 opens it up): at each position the robot reads
-its three cones, puts them on the map, gives NN1 the 12 arc cells and moves one step
-the way `choose_direction` says. The tiny room of the kit, one scan:
+its three cones, puts them on the map, gives NN1 the cones' 12 arc values and moves
+one step the way `choose_direction` says. The tiny room of the kit, one scan:
 %% code
 from kit import scenario, sim
 from kit.grading import scenarios_dir
@@ -1302,8 +1311,9 @@ print(f"simulated {result.metrics['sim_time_s']:.1f} s of the rig in "
 %% md
 ## What NN1 sees
 
-At each position the controller hands NN1 the four arc cells of each cone: your
-`cone_inputs`. Zeros mean "free": no echo, or an echo beyond the safety distance
+At each position the controller hands NN1 four values on the arc of each cone,
+the cone's own $P_O$ (eq. 7) at the middle of four sectors: your `cone_inputs`.
+Zeros mean "free": no echo, or an echo beyond the safety distance
 (3 cells here). Move the safety distance and see the inputs of the last position
 of the run appear and disappear.
 %% code

@@ -31,8 +31,12 @@ def cone_inputs(grid, x, y, bearing, r, safety, n=4):
     in m, ``None`` when no echo came back.  Return a float array of n values:
 
     - all zeros when there is no echo or ``r > safety`` (the way is free);
-    - otherwise the certainty values ``grid.v`` of the cells
-      ``grid.arc_cells(x, y, bearing, r, n)`` (which returns rows, cols),
-      clipped to [0, 1]: NN1 reads occupancy only.
+    - otherwise the cone's own occupancy probability on its arc, eq. (7) at
+      delta = R: cut the arc into n equal sectors across the beam, from
+      theta = -omega/2 (the beam's right) to +omega/2, and return P_O(theta_i)
+      at the middle of each, theta_i = -omega/2 + (i + 1/2) * omega / n, with
+      omega = ``grid.omega``.  (The map's own cells on the arc are no good
+      here: a wall beside the path can look empty in the map while its echo
+      comes from 0.5 m away.)  The grid is only read, never changed.
     """
     raise NotImplementedError

@@ -58,8 +58,8 @@ def test_cone_inputs_worked(ex):
         0.0,
         2.0,
         3.0,
-        hint="the arc cells' v (grid.arc_cells, then grid.v[rows, cols]), "
-        "clipped to [0, 1]",
+        hint="within the safety distance: eq. (7) at delta = R, P_O(theta_i) at "
+        "the middle of each of the n sectors of the arc (grid.omega)",
     )
     expect(np.shape(got) == (4,), "four inputs per cone")
     agree(
@@ -107,8 +107,8 @@ def test_cone_inputs_any(ex, x, y, bearing, r, n):
         r,
         2.5,
         n=n,
-        hint="pass n on to grid.arc_cells; clip v to [0, 1]; zeros beyond the "
-        "safety distance",
+        hint="n sectors across the beam, theta_i = -omega/2 + (i + 1/2) omega/n; "
+        "zeros beyond the safety distance",
     )
 
 
