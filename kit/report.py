@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 __all__ = [
     "SYMBOLS",
     "atomic_write",
+    "write_map",
     "map2d",
     "map3d",
     "truth_figure",
@@ -506,6 +507,22 @@ def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
     return position, i0, i1
 
 
+def write_map(path, grid, **arrays) -> Path:
+    """Write ``map.npz`` atomically: the grid's p, v and state, and ``arrays``."""
+
+    def npz(tmp):
+        with open(tmp, "wb") as f:
+            np.savez_compressed(
+                f,
+                p=np.asarray(grid.p),
+                v=np.asarray(grid.v),
+                state=np.asarray(grid.state),
+                **{k: np.asarray(a) for k, a in arrays.items()},
+            )
+
+    return atomic_write(path, npz)
+
+
 def write_outputs(result, out) -> dict[str, Path]:
     """Write a :class:`kit.sim.RunResult` to the folder ``out``: every file of
     :data:`OUTPUTS`, each atomically.  Returns name -> path.
@@ -520,19 +537,9 @@ def write_outputs(result, out) -> dict[str, Path]:
     grid = result.grid
     paths: dict[str, Path] = {}
 
-    def npz(tmp):
-        with open(tmp, "wb") as f:
-            np.savez_compressed(
-                f,
-                p=np.asarray(grid.p),
-                v=np.asarray(grid.v),
-                state=np.asarray(grid.state),
-                classes=np.asarray(result.classes),
-                truth=np.asarray(result.truth),
-                cell=np.asarray(cell),
-            )
-
-    paths["map.npz"] = atomic_write(out / "map.npz", npz)
+    paths["map.npz"] = write_map(
+        out / "map.npz", grid, classes=result.classes, truth=result.truth, cell=cell
+    )
     paths["trajectory.csv"] = _write_text(
         out / "trajectory.csv",
         "\n".join(trajectory_lines(result.trajectory, cell)) + "\n",

@@ -385,20 +385,10 @@ def cmd_replay(args) -> int:
         paths = report.write_outputs(result, out)
         print(f"  files in {out}/: {'  '.join(paths)}")
         return 0
-    from kit.report import atomic_write, map3d
+    from kit.report import map3d, write_map
 
     grid = rp.grid
-
-    def npz(tmp):
-        with open(tmp, "wb") as f:
-            np.savez_compressed(
-                f,
-                p=np.asarray(grid.p),
-                v=np.asarray(grid.v),
-                state=np.asarray(grid.state),
-            )
-
-    atomic_write(out / "map.npz", npz)
+    write_map(out / "map.npz", grid)
     map3d(np.asarray(grid.v), title=f"{h.get('name')}: 3D view", path=out / "map3d.png")
     print(f"  files in {out}/: map.npz  map3d.png")
     return 0
