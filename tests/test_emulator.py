@@ -295,3 +295,20 @@ def test_kit_rig_ports_lists_what_pyserial_finds(monkeypatch, capsys):
     monkeypatch.setattr(list_ports, "comports", lambda: [])
     assert kit_main(["rig", "ports"]) == 0
     assert "no serial ports found" in capsys.readouterr().out
+
+
+def test_starting_twice_keeps_one_serving_thread(tiny):
+    # `with emulate(...)` starts the emulator, then enters it: one thread must
+    # serve, or a second one left behind reads from the next file opened.
+    import threading
+
+    emu = emulate(tiny)
+    with emu as entered:
+        assert entered is emu
+        serving = [
+            t
+            for t in threading.enumerate()
+            if getattr(t, "_target", None) == emu._run_safely
+        ]
+        assert len(serving) == 1
+    assert not emu._thread.is_alive()

@@ -363,9 +363,15 @@ class Emulator:
                     pass
 
     def start(self) -> Emulator:
-        """Serve in a background thread (for tests and notebooks)."""
-        self._thread = threading.Thread(target=self._run_safely, daemon=True)
-        self._thread.start()
+        """Serve in a background thread (for tests and notebooks).
+
+        Starting twice (``with emulator.start():``) keeps the one thread: two
+        would read the same pseudo-terminal, and the one left running after
+        :meth:`stop` would read from whatever file next gets its descriptor.
+        """
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run_safely, daemon=True)
+            self._thread.start()
         return self
 
     def _run_safely(self):
