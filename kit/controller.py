@@ -17,6 +17,7 @@ import numpy as np
 import simpy
 
 from kit import equations as eq
+from kit.nets import DIRECTIONS
 from kit.rig import Rig, ticks
 from kit.rig.events import HALF_PI, PAN
 
@@ -133,7 +134,8 @@ class Trace:
 
 
 #: NN1's cone order (Table 1: vector 1 ahead, vector 2 left, vector 3 right).
-NN1_ORDER = ("ahead", "left", "right")
+#: NN1's three outputs, in order (Table 1): the nets define them.
+NN1_ORDER = DIRECTIONS
 #: Turn angle before the step for each direction, rad (ccw > 0).
 TURN_OF = {"ahead": 0.0, "left": HALF_PI, "right": -HALF_PI, "back": math.pi}
 

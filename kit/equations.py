@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "CLASS_BOUNDS",
     "counter_period",
     "time_of_flight",
     "range_from_tof",
@@ -502,7 +503,8 @@ def certainty(p):
     return _result(2.0 * np.asarray(p, dtype=float) - 1.0)
 
 
-_CLASS_BOUNDS = (-0.6, -0.3, 0.0, 0.3, 0.6)
+#: The certainty values that bound the six classes of Table 3 (sec. 5-2).
+CLASS_BOUNDS = (-0.6, -0.3, 0.0, 0.3, 0.6)
 
 
 def classify(v):
@@ -538,7 +540,7 @@ def classify(v):
     v = np.asarray(v, dtype=float)
     if np.any(~((v >= -1.0) & (v <= 1.0))):
         raise ValueError("v must lie in [-1, 1] (and not be NaN)")
-    lo = np.array(_CLASS_BOUNDS)
+    lo = np.array(CLASS_BOUNDS)
     # Empty side: [a, b[ intervals -> count bounds <= v; occupied: ]a, b].
     neg = np.searchsorted(lo[:3], v, side="right") - 3  # -3..0 for v < 0
     pos = np.searchsorted(lo[2:], v, side="left")  # 1..3 for v > 0

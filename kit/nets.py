@@ -68,17 +68,16 @@ DIRECTIONS = ("ahead", "left", "right")
 NN2_CLASSES = (-3, -2, -1, 1, 2, 3)
 
 #: Interval [low, high] of each of NN2's classes (Table 3).
-NN2_INTERVALS = {
-    -3: (-1.0, -0.6),
-    -2: (-0.6, -0.3),
-    -1: (-0.3, 0.0),
-    1: (0.0, 0.3),
-    2: (0.3, 0.6),
-    3: (0.6, 1.0),
-}
+NN2_INTERVALS = dict(
+    zip(
+        NN2_CLASSES,
+        zip((-1.0, *eq.CLASS_BOUNDS), (*eq.CLASS_BOUNDS, 1.0), strict=True),
+        strict=True,
+    )
+)
 
 #: The inner class bounds of Table 3.
-NN2_BOUNDS = (-0.6, -0.3, 0.0, 0.3, 0.6)
+NN2_BOUNDS = eq.CLASS_BOUNDS
 
 
 # --- Units and the complexity penalty -------------------------------------------
