@@ -8,7 +8,9 @@ timings; the grid uses ``range_min``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from kit import equations as eq
 from kit.scenario.fields import si_default
@@ -62,15 +64,15 @@ class Sensor:
     pings: int = si_default("sensor.pings")
     resolution: float = si_default("sensor.resolution")
 
-    @property
+    @cached_property
     def c(self) -> float:
         """Speed of sound at the sensor's temperature, m/s."""
-        return eq.speed_of_sound(self.temperature)
+        return float(eq.speed_of_sound(self.temperature))
 
-    @property
+    @cached_property
     def counter_period(self) -> float:
         """Counter clock period T of eq. (1), s."""
-        return eq.counter_period(self.resolution, self.c)
+        return float(eq.counter_period(self.resolution, self.c))
 
     def counts(self, r: float) -> int:
         """Counter value N for a true range ``r`` (eqs. 1-3), quantised."""
@@ -80,3 +82,21 @@ class Sensor:
     def range_of(self, n: int) -> float:
         """Range in metres of a counter value ``n`` (eqs. 2-3)."""
         return eq.range_from_tof(eq.time_of_flight(n, self.counter_period), self.c)
+
+    def quantise(self, r: float) -> tuple[int, float]:
+        """The counter value N for a true range ``r`` and the range it reports.
+
+        ``(counts(r), range_of(counts(r)))`` of eqs. (1)-(3), in plain floats:
+        the world and the simulated rig call it on every ping, where NumPy's
+        checked scalars would cost more than the ping itself.
+        ``tests/test_sensor.py`` checks it against those two on many ranges.
+
+        >>> s = Sensor()
+        >>> n, r = s.quantise(1.2345)
+        >>> n, round(r, 6), n == s.counts(1.2345)
+        (123, 1.23, True)
+        """
+        c, period = self.c, self.counter_period
+        # The same allowance as eq.counter_counts: an exact multiple is kept.
+        n = math.floor((2.0 * r / c) / period * (1 + 1e-12))
+        return n, c * (n * period) / 2.0
