@@ -501,10 +501,45 @@ def test_kit_train_bad_out_exits_2(tmp_path, capsys):
     assert "must end in .npz" in err and "no folder" in err
 
 
+#: The BLAS kernel the shipped weights were trained with.  Training is a long
+#: chain of matrix products, and OpenBLAS's kernels for other CPUs sum them in
+#: another order, so the weights replay bit for bit only on this kernel.
+TRAINED_ON = "Haswell"
+
+
+def _blas_kernel() -> str:
+    from threadpoolctl import threadpool_info
+
+    kernels = {
+        i.get("architecture") for i in threadpool_info() if i["user_api"] == "blas"
+    }
+    return ", ".join(sorted(str(k) for k in kernels)) or "unknown"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["nn1", "nn2"])
 def test_shipped_weights_are_what_kit_train_makes(name):
+    if _blas_kernel() != TRAINED_ON:
+        pytest.skip(
+            f"the weights were trained with OpenBLAS's {TRAINED_ON} kernel and this "
+            f"machine's is {_blas_kernel()}: they replay bit for bit only there "
+            "(test_kit_train_meets_the_shipped_nets_bars checks the training here)"
+        )
     net, _ = (nets.train_nn1 if name == "nn1" else nets.train_nn2)(seed=0)
     shipped = nets.load_nn1() if name == "nn1" else nets.load_nn2()
     np.testing.assert_array_equal(net.W_hidden_, shipped.W_hidden_)
     np.testing.assert_array_equal(net.W_output_, shipped.W_output_)
+
+
+@pytest.mark.slow
+def test_kit_train_meets_the_shipped_nets_bars():
+    """On any machine, kit train's nets pass the bars the shipped ones pass:
+    NN1 answers every exact Table 1 pattern and at least 97 % of the graded
+    check (the shipped NN1: 97.2 %), NN2 agrees with Table 3 on at least 99 %
+    of the values 0.02 from a bound (the shipped NN2's own test)."""
+    nn1, _ = nets.train_nn1(seed=0)
+    X, Y = nets.table1()
+    assert nn1.score(X, Y) == 1.0
+    assert nets.nn1_check(nn1) >= 0.97 and nets.nn1_check(nets.load_nn1()) >= 0.97
+    nn2, _ = nets.train_nn2(seed=0)
+    assert nets.nn2_agreement(nn2) >= 0.99
