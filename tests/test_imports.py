@@ -1,4 +1,5 @@
-"""The kit's import graph: no cycle, and the rig below the simulator.
+"""The kit's import graph: no cycle, layers imported downwards only, the rig
+below the simulator, and docs/ARCHITECTURE.md's table of layers current.
 
 Imports are read from the source with :mod:`ast`, at module level and inside
 functions alike (a function-level import is still a dependency, only a late
@@ -7,43 +8,18 @@ one), so a cycle cannot hide behind a deferred import.
 
 from __future__ import annotations
 
-import ast
+import importlib.util
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-KIT = ROOT / "kit"
 
-
-def _module_name(path: Path) -> str:
-    parts = path.relative_to(ROOT).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def import_graph() -> dict[str, set[str]]:
-    """``module -> the kit modules it imports`` for every module of kit/."""
-    modules = {_module_name(p): p for p in KIT.rglob("*.py")}
-    graph: dict[str, set[str]] = {}
-    for name, path in modules.items():
-        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        deps: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    up = package.split(".")[: len(package.split(".")) - node.level + 1]
-                    base = ".".join(up + ([base] if base else []))
-                # ``from kit.rig import serial`` imports the module kit.rig.serial.
-                targets = [
-                    f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
-                    for a in node.names
-                ]
-            else:
-                continue
-            deps |= {t for t in targets if t in modules and t != name}
-        graph[name] = deps
-    return graph
+# The one reading of the kit's imports, shared with the script that draws them.
+_spec = importlib.util.spec_from_file_location(
+    "architecture", ROOT / "docs" / "architecture.py"
+)
+architecture = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(architecture)
+import_graph = architecture.import_graph
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -93,3 +69,25 @@ def test_the_rig_imports_nothing_of_the_simulator_or_the_controller():
         bad = {d for d in deps if d in ("kit.sim", "kit.controller", "kit.cli")}
         bad |= {d for d in deps if d.startswith("kit.cli.")}
         assert not bad, f"{module} imports {sorted(bad)}"
+
+
+def test_no_module_imports_from_a_higher_layer():
+    assert architecture.upward(import_graph()) == []
+
+
+def test_every_component_is_in_a_layer():
+    for module in import_graph():
+        architecture.layer_of(architecture.component(module))
+
+
+def test_an_upward_import_is_found():
+    graph = {"kit.equations": {"kit.cli.run"}, "kit.cli.run": set()}
+    assert architecture.upward(graph) == ["kit.equations -> kit.cli.run"]
+
+
+def test_the_architecture_doc_lists_the_layers_as_the_code_has_them():
+    doc = architecture.DOC.read_text()
+    table = architecture.table(import_graph())
+    assert f"-->\n{table}\n<!-- layers: end -->" in doc, (
+        "docs/ARCHITECTURE.md's layers are out of date: run python docs/architecture.py"
+    )
