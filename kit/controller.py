@@ -12,14 +12,20 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 import simpy
+from numpy.typing import ArrayLike, NDArray
 
 from kit import equations as eq
 from kit.nets import DIRECTIONS
-from kit.rig import Rig, ticks
+from kit.rig import Rig, Step, ticks
 from kit.rig.events import HALF_PI, PAN
+from kit.scenario.fields import PAPER_CELL, si_default
+
+if TYPE_CHECKING:
+    from kit.grid import OccupancyGrid
 
 __all__ = [
     "ScanPlan",
@@ -74,11 +80,24 @@ class ScanPlan:
     safety: float
     stop: tuple[float, float] | None = None
     stop_radius: float = 0.1
-    max_time: float = 3600.0
-    pings: int = 2
+    max_time: float = float(si_default("robot.max_time"))
+    pings: int = int(si_default("sensor.pings"))
     key_cell: float = 0.2
-    nn1_inputs: str = "cone"
-    navigator: str = "nn1"
+    nn1_inputs: str = str(si_default("robot.nn1_inputs"))
+    navigator: str = str(si_default("robot.navigator"))
+
+
+#: One boolean per direction of :data:`NN1_ORDER` (ahead, left, right).
+Three = tuple[bool, bool, bool]
+
+
+@runtime_checkable
+class Navigator(Protocol):
+    """NN1 as the controller uses it: ``predict`` (n, 12) inputs -> (n, 3)."""
+
+    def predict(self, X: NDArray[np.float64]) -> ArrayLike:
+        """Obstructed (ahead, left, right) for each row of 12 arc inputs."""
+        ...
 
 
 @dataclass
@@ -102,9 +121,9 @@ class Decision:
     x: float
     y: float
     bearings: tuple[float, float, float]
-    inputs: np.ndarray
-    nn1: tuple[bool, bool, bool]
-    threshold: tuple[bool, bool, bool]
+    inputs: NDArray[np.float64]
+    nn1: Three
+    threshold: Three
 
 
 @dataclass
@@ -140,11 +159,19 @@ NN1_ORDER = DIRECTIONS
 TURN_OF = {"ahead": 0.0, "left": HALF_PI, "right": -HALF_PI, "back": math.pi}
 
 
-def _pose_key(x, y, h, cell):
+def _pose_key(x: float, y: float, h: float, cell: float) -> tuple[int, int, int]:
     return (round(2.0 * x / cell), round(2.0 * y / cell), round(h / HALF_PI) % 4)
 
 
-def cone_inputs(grid, x, y, bearing, r, safety, n=4) -> np.ndarray:
+def cone_inputs(
+    grid: OccupancyGrid,
+    x: float,
+    y: float,
+    bearing: float,
+    r: float | None,
+    safety: float,
+    n: int = 4,
+) -> NDArray[np.float64]:
     """NN1's inputs for one cone: the cone's occupancy probability on its arc.
 
     .. math:: e_i = P_O(\\delta = R, \\theta_i) = P_O(\\theta_i)
@@ -216,14 +243,22 @@ def cone_inputs(grid, x, y, bearing, r, safety, n=4) -> np.ndarray:
 
 
 #: Aperture of a grid that does not give one (the paper's 30 deg), rad.
-_OMEGA = math.radians(30.0)
+_OMEGA = float(si_default("model.omega"))
 #: Band half-width of a grid that gives neither eps nor cell: the paper's cell, m.
-_CELL = 0.19812
+_CELL = PAPER_CELL
 
 
 def nn1_inputs(
-    grid, x, y, bearing, r, safety, reading="map", n=4, pings=None
-) -> np.ndarray:
+    grid: OccupancyGrid,
+    x: float,
+    y: float,
+    bearing: float,
+    r: float | None,
+    safety: float,
+    reading: str = "map",
+    n: int = 4,
+    pings: Sequence[float | None] | None = None,
+) -> NDArray[np.float64]:
     """NN1's inputs for one cone, as the ``robot.nn1_inputs`` option reads them.
 
     Zero when the (averaged) echo is absent or beyond ``safety``, as the
@@ -303,12 +338,12 @@ def nn1_inputs(
 
 def controller(
     rig: Rig,
-    grid,
-    nn1,
-    choose_direction: Callable,
+    grid: OccupancyGrid,
+    nn1: Navigator | Callable[[NDArray[np.float64]], ArrayLike],
+    choose_direction: Callable[[Three], str],
     plan: ScanPlan,
     *,
-    place: Callable | None = None,
+    place: Callable[[float, float, float], Step] | None = None,
     trace: Trace | None = None,
 ) -> Generator[simpy.Event, object, Trace]:
     """Process: the paper's navigation and scanning loop on any :class:`Rig`.
@@ -347,15 +382,16 @@ def controller(
     max_t = ticks(plan.max_time)
     yield from rig.tilt_to(0.0)
     sweep = ("right", "ahead", "left")
-    nn_seen: dict[bytes, tuple[bool, bool, bool]] = {}
+    nn_seen: dict[bytes, Three] = {}
     for k, start in enumerate(plan.scans):
         if place is not None:
             yield from place(*start)
-        seen: set = set()
+        seen: set[tuple[int, int, int]] = set()
         end = "max_time"
         while True:
             x, y, h = rig.pose()
-            trace.trajectory.append((env.now, x, y, h, k))
+            now = int(env.now)  # integer ticks (kit.rig.US per second)
+            trace.trajectory.append((now, x, y, h, k))
             visit = getattr(grid, "visit", None)
             if visit is not None:  # the way from the last position of this scan
                 last = trace.trajectory[-2] if len(trace.trajectory) > 1 else None
@@ -372,14 +408,15 @@ def controller(
             if key in seen:
                 end = "repeat"
                 break
-            if env.now >= max_t:
+            if now >= max_t:
                 trace.timed_out = True
                 break
             seen.add(key)
-            cones, pinged = {}, {}
+            cones: dict[str, tuple[float, float | None]] = {}
+            pinged: dict[str, list[float | None]] = {}
             for name in sweep:
                 yield from rig.pan_to(PAN[name])
-                rs = []
+                rs: list[float] = []
                 bearing = h + PAN[name] - HALF_PI
                 for _ in range(plan.pings):
                     reading = yield from rig.ping()
@@ -387,7 +424,7 @@ def controller(
                         rs.append(reading.range)
                         bearing = reading.bearing
                 cones[name] = (bearing, (sum(rs) / len(rs)) if rs else None)
-                pinged[name] = rs + [None] * (plan.pings - len(rs))
+                pinged[name] = [*rs, *[None] * (plan.pings - len(rs))]
             sweep = sweep[::-1]
             for name in ("right", "ahead", "left"):
                 bearing, r = cones[name]
@@ -406,36 +443,28 @@ def controller(
                     for name in NN1_ORDER
                 ]
             )
-            key = inputs.tobytes()
-            nn_answer = nn_seen.get(key)
+            inputs_key = inputs.tobytes()
+            nn_answer = nn_seen.get(inputs_key)
             if nn_answer is None:  # NN1 is deterministic: ask once per input
                 nn_answer = _obstructed(nn1, inputs)
                 if len(nn_seen) < 4096:
-                    nn_seen[key] = nn_answer
+                    nn_seen[inputs_key] = nn_answer
             rule = threshold_rule(inputs)
+            ahead, left, right = (cones[name] for name in NN1_ORDER)
             trace.decisions.append(
-                Decision(
-                    x,
-                    y,
-                    tuple(cones[name][0] for name in NN1_ORDER),
-                    inputs,
-                    nn_answer,
-                    rule,
-                )
+                Decision(x, y, (ahead[0], left[0], right[0]), inputs, nn_answer, rule)
             )
             nn_obstructed = nn_answer if plan.navigator == "nn1" else rule
-            near = tuple(
-                cones[name][1] is not None and cones[name][1] <= plan.safety
-                for name in NN1_ORDER
-            )
+            near = [r is not None and r <= plan.safety for _, r in (ahead, left, right)]
             obstructed = [a or b for a, b in zip(nn_obstructed, near, strict=True)]
             if obstructed != list(nn_obstructed):
                 trace.overrides += 1
-            trace.positions.append((env.now, len(trace.trajectory) - 1))
+            trace.positions.append((now, len(trace.trajectory) - 1))
             if trace.on_position is not None:
                 trace.on_position(k)
             while True:
-                direction = choose_direction(tuple(bool(o) for o in obstructed))
+                a, b, c = (bool(o) for o in obstructed)
+                direction = choose_direction((a, b, c))
                 turn = TURN_OF[direction]
                 if turn:
                     yield from rig.turn(turn)
@@ -449,7 +478,7 @@ def controller(
                 if turn:
                     yield from rig.turn(-turn)
                 obstructed[NN1_ORDER.index(direction)] = True
-        trace.scan_ends.append((env.now, end))
+        trace.scan_ends.append((int(env.now), end))
         if trace.on_scan_end is not None:
             trace.on_scan_end(k)
         if end in ("stop", "max_time"):
@@ -457,7 +486,7 @@ def controller(
     return trace
 
 
-def threshold_rule(inputs) -> tuple[bool, bool, bool]:
+def threshold_rule(inputs: ArrayLike) -> Three:
     """The rule "any input > 0" per direction: NN1's baseline and ablation.
 
     Examples
@@ -466,16 +495,21 @@ def threshold_rule(inputs) -> tuple[bool, bool, bool]:
     (True, False, True)
     """
     e = np.asarray(inputs, dtype=float).reshape(3, -1)
-    return tuple(bool(v) for v in (e > 0).any(axis=1))
+    a, b, c = (bool(v) for v in np.any(e > 0, axis=1).tolist())
+    return (a, b, c)
 
 
-def _obstructed(nn1, inputs: np.ndarray) -> tuple[bool, bool, bool]:
+def _obstructed(
+    nn1: Navigator | Callable[[NDArray[np.float64]], ArrayLike],
+    inputs: NDArray[np.float64],
+) -> Three:
     """NN1's answer (ahead, left, right obstructed) for 12 inputs."""
     x = np.asarray(inputs, dtype=float)[None, :]
-    if hasattr(nn1, "predict"):
+    if isinstance(nn1, Navigator):
         y = np.asarray(nn1.predict(x)).reshape(-1)
     else:
         y = np.asarray(nn1(x)).reshape(-1)
     if y.dtype.kind == "f" and not np.all((y == 0) | (y == 1)):
         y = y > 0.5
-    return tuple(bool(v) for v in y[:3])
+    a, b, c = (bool(v) for v in y[:3])
+    return (a, b, c)

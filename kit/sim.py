@@ -17,17 +17,20 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import simpy
 import simpy.rt
+from numpy.typing import ArrayLike
 
 from kit.controller import (
     NN1_ORDER,
     TURN_OF,
+    Decision,
     ScanPlan,
     Trace,
     _pose_key,
@@ -35,7 +38,7 @@ from kit.controller import (
     controller,
 )
 from kit.geometry import path_clear
-from kit.rig import US
+from kit.rig import US, Reading, Rig, Step
 from kit.rig.events import (
     BLOCKED,
     BURST,
@@ -53,6 +56,11 @@ from kit.rig.events import (
     EventLog,
 )
 from kit.rig.simulated import SimRig, Stepper, _param
+from kit.scenario.fields import si_default
+
+if TYPE_CHECKING:
+    from kit.grid import OccupancyGrid
+    from kit.scenario import Scenario
 
 __all__ = [
     "EVENT_KINDS",
@@ -71,6 +79,8 @@ __all__ = [
     "nn1_metrics",
     "plan_of",
     "make_env",
+    "RunRig",
+    "RigFactory",
     # event codes and names used by the report and tests
     "BLOCKED",
     "BURST",
@@ -91,6 +101,24 @@ __all__ = [
 
 
 # --- a whole run ------------------------------------------------------------------
+
+
+class RunRig(Rig, Protocol):
+    """The rig :func:`run` drives: a :class:`kit.rig.Rig` that keeps its event
+    log and its readings and that the operator can set down (``place``), as
+    :class:`SimRig` and :class:`kit.rig.serial.SerialRig` do."""
+
+    log: EventLog
+    readings: list[Reading]
+
+    def place(self, x: float, y: float, heading: float) -> Step:
+        """Set the robot down at ``(x, y, heading)``, m and rad."""
+        ...
+
+
+#: ``factory(env, plan)``: makes the rig :func:`run` drives instead of a
+#: :class:`SimRig` (``kit.cli.rig.run_rig``'s serial rig).
+RigFactory = Callable[[simpy.Environment, ScanPlan], RunRig]
 
 
 @dataclass
@@ -120,17 +148,17 @@ class RunResult:
         (copies taken when the scan ends), for the figures of each scan.
     """
 
-    scenario: object
-    grid: object
+    scenario: Scenario
+    grid: OccupancyGrid
     classes: np.ndarray
     truth: np.ndarray
     trajectory: np.ndarray
     events: EventLog
-    readings: list
-    metrics: dict
-    scan_metrics: list
+    readings: list[Reading]
+    metrics: dict[str, Any]
+    scan_metrics: list[dict[str, Any]]
     trace: Trace
-    scan_maps: list = field(default_factory=list)
+    scan_maps: list[dict[str, np.ndarray]] = field(default_factory=list)
 
 
 def make_env(realtime: float | None = None) -> simpy.Environment:
@@ -158,7 +186,7 @@ def sim_events(env: simpy.Environment) -> int:
     return int(repr(eid)[6:-1])
 
 
-def plan_of(scenario) -> ScanPlan:
+def plan_of(scenario: Scenario) -> ScanPlan:
     """The :class:`ScanPlan` of a scenario's ``robot`` and ``sensor`` sections."""
     robot = scenario.robot
     scans = []
@@ -176,18 +204,18 @@ def plan_of(scenario) -> ScanPlan:
         max_time=float(_param(robot, "max_time")),
         pings=int(scenario.sensor.pings),
         key_cell=cell,
-        nn1_inputs=str(_param(robot, "nn1_inputs", "cone")),
-        navigator=str(_param(robot, "navigator", "nn1")),
+        nn1_inputs=str(_param(robot, "nn1_inputs", si_default("robot.nn1_inputs"))),
+        navigator=str(_param(robot, "navigator", si_default("robot.navigator"))),
     )
 
 
 def run(
-    scenario,
+    scenario: Scenario | str | Path,
     *,
     seed: int | None = None,
     realtime: float | None = None,
-    progress: Callable[[dict], None] | None = None,
-    rig: Callable[[simpy.Environment, ScanPlan], object] | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    rig: RigFactory | None = None,
 ) -> RunResult:
     """Simulate a scenario: the rig, NN1's navigation, the map, NN2's classes.
 
@@ -205,11 +233,12 @@ def run(
         Called with a dict (``scan`` 1-based, ``scans``, ``scan_done``,
         ``sim_time_s``, ``readings``) after each position and at the end of
         each scan (``scan_done`` True).
-    rig : callable, optional
+    rig : RigFactory, optional
         ``rig(env, plan)`` makes the rig to drive instead of the simulated
-        one (a :class:`kit.rig.Rig` with ``log``, ``readings`` and ``place``,
-        such as :class:`kit.rig.serial.SerialRig`).  The caller closes a rig it
-        made; ``run`` closes only the :class:`SimRig` it makes itself.
+        one (a :class:`RunRig`: a :class:`kit.rig.Rig` with ``log``,
+        ``readings`` and ``place``, such as :class:`kit.rig.serial.SerialRig`).
+        The caller closes a rig it made; ``run`` closes only the
+        :class:`SimRig` it makes itself.
 
     Returns
     -------
@@ -233,8 +262,9 @@ def run(
     truth = km.rasterize(scenario.world, cols, rows, float(cell))
     env = make_env(realtime)
     own_rig = rig is None
-    if own_rig:
-        rig = SimRig(
+    driven: RunRig
+    if rig is None:
+        driven = SimRig(
             env,
             scenario.world,
             scenario.sensor,
@@ -244,14 +274,14 @@ def run(
             clearance=0.5 * float(cell),
         )
     else:
-        rig = rig(env, plan)
+        driven = rig(env, plan)
     nn1 = nets.load_nn1()
     nn2 = nets.load_nn2()
     scan_metrics: list[dict] = []
     scan_maps: list[dict] = []
     trace = Trace()
 
-    def report(k, done=False):
+    def report(k: int, done: bool = False) -> None:
         if progress is not None:
             progress(
                 {
@@ -259,11 +289,11 @@ def run(
                     "scans": len(plan.scans),
                     "scan_done": done,
                     "sim_time_s": env.now / US,
-                    "readings": len(rig.readings),
+                    "readings": len(driven.readings),
                 }
             )
 
-    def scan_end(k):
+    def scan_end(k: int) -> None:
         scan_metrics.append(scores(km.evaluate(grid, truth)))
         scan_maps.append(
             dict(
@@ -278,12 +308,12 @@ def run(
     trace.on_position = report
     proc = env.process(
         controller(
-            rig,
+            driven,
             grid,
             nn1,
             nets.choose_direction,
             plan,
-            place=rig.place,
+            place=driven.place,
             trace=trace,
         )
     )
@@ -291,7 +321,7 @@ def run(
         env.run(until=proc)
     finally:
         if own_rig:
-            rig.close()
+            driven.close()
     n_sim_events = sim_events(env)
     sim_s = env.now / US
     traj = np.array(trace.trajectory, dtype=float).reshape(-1, 5)
@@ -299,8 +329,8 @@ def run(
         scenario,
         grid,
         trajectory=traj,
-        events=rig.log,
-        readings=rig.readings,
+        events=driven.log,
+        readings=driven.readings,
         trace=trace,
         scan_metrics=scan_metrics,
         truth=truth,
@@ -308,7 +338,7 @@ def run(
     )
     wall_s = time.perf_counter() - wall0
     result.metrics.update(
-        events=len(rig.log),
+        events=len(driven.log),
         simpy_events=n_sim_events,
         sim_time_s=sim_s,
         wall_time_s=wall_s,
@@ -319,17 +349,17 @@ def run(
 
 
 def result_of(
-    scenario,
-    grid,
+    scenario: Scenario,
+    grid: OccupancyGrid,
     *,
-    trajectory,
-    events,
-    readings,
+    trajectory: ArrayLike,
+    events: EventLog,
+    readings: list[Reading],
     trace: Trace | None = None,
-    scan_metrics=(),
-    truth=None,
+    scan_metrics: Iterable[dict[str, Any]] = (),
+    truth: np.ndarray | None = None,
     positions: int | None = None,
-    scan_maps=(),
+    scan_maps: Iterable[dict[str, np.ndarray]] = (),
 ) -> RunResult:
     """The :class:`RunResult` of a map and its run: the one path of ``kit run``
     and ``kit replay``.
@@ -374,14 +404,14 @@ def result_of(
 
     trace = trace if trace is not None else Trace()
     g = scenario.grid
-    cols, rows, cell = int(_param(g, "cols")), int(_param(g, "rows")), _param(g, "cell")
-    cell = float(cell)
+    cols, rows = int(_param(g, "cols")), int(_param(g, "rows"))
+    cell = float(_param(g, "cell"))
     if truth is None:
         truth = km.rasterize(scenario.world, cols, rows, cell)
     classes = _nn2_classes(nets.load_nn2(), grid)
-    trajectory = np.asarray(trajectory, dtype=float).reshape(-1, 5)
-    scan_metrics = list(scan_metrics)
-    on_path = km.path_cells(trajectory, cols, rows, cell)
+    traj = np.asarray(trajectory, dtype=float).reshape(-1, 5)
+    metrics_of_scans = list(scan_metrics)
+    on_path = km.path_cells(traj, cols, rows, cell)
     metrics = scores(km.evaluate(grid, truth))
     n_scans = len(trace.scan_ends) if trace.scan_ends else 1
     metrics.update(
@@ -397,8 +427,8 @@ def result_of(
         cells_flipped=int(np.count_nonzero(grid.flips)),
         reached_stop=trace.reached_stop,
         timed_out=trace.timed_out,
-        scan_coverage=[s["coverage"] for s in scan_metrics],
-        scan_occupied_f1=[s["occupied_f1"] for s in scan_metrics],
+        scan_coverage=[s["coverage"] for s in metrics_of_scans],
+        scan_occupied_f1=[s["occupied_f1"] for s in metrics_of_scans],
         path_cells=int(on_path.sum()),
         path_occupied=int((on_path & (np.asarray(grid.state) == 1)).sum()),
         nn1=nn1_metrics(scenario, trace.decisions),
@@ -409,17 +439,17 @@ def result_of(
         grid=grid,
         classes=classes,
         truth=truth,
-        trajectory=trajectory,
+        trajectory=traj,
         events=events,
         readings=readings,
         metrics=metrics,
-        scan_metrics=scan_metrics,
+        scan_metrics=metrics_of_scans,
         trace=trace,
         scan_maps=list(scan_maps),
     )
 
 
-def nn1_metrics(scenario, decisions) -> dict:
+def nn1_metrics(scenario: Scenario, decisions: Sequence[Decision]) -> dict[str, Any]:
     """:func:`kit.metrics.nn1_scores` of NN1's decisions against the world.
 
     The truth at each decision is :func:`kit.metrics.obstructed` across the
@@ -429,8 +459,8 @@ def nn1_metrics(scenario, decisions) -> dict:
 
     sensor, robot = scenario.sensor, scenario.robot
     safety = float(_param(robot, "safety"))
-    fov = float(_param(sensor, "fov", math.radians(25.0)))
-    rays = int(_param(sensor, "rays", 25))
+    fov = float(_param(sensor, "fov", si_default("sensor.fov")))
+    rays = int(_param(sensor, "rays", si_default("sensor.rays")))
     seg = np.asarray(scenario.world.segments(), dtype=float) if decisions else None
     truth = [
         km.obstructed(scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg)
@@ -445,7 +475,7 @@ def nn1_metrics(scenario, decisions) -> dict:
     return {k: _plain(v) for k, v in out.items()}
 
 
-def _nn2_classes(nn2, grid) -> np.ndarray:
+def _nn2_classes(nn2: Any, grid: OccupancyGrid) -> np.ndarray:
     """NN2's class of every cell; unknown (never updated) cells stay 0."""
     v = np.asarray(grid.v, dtype=float)
     if hasattr(nn2, "classify"):
@@ -473,7 +503,7 @@ SCORE_KEYS = {
 }
 
 
-def scores(m: dict) -> dict:
+def scores(m: Mapping[str, Any]) -> dict[str, Any]:
     """``kit.metrics.evaluate``'s scores under ``metrics.json``'s names.
 
     ``precision``, ``recall``, ``f1`` become ``occupied_precision``,
@@ -492,7 +522,7 @@ def scores(m: dict) -> dict:
     return out
 
 
-def _plain(v):
+def _plain(v: Any) -> Any:
     """NumPy scalars to plain Python for JSON."""
     if isinstance(v, np.generic):
         return v.item()

@@ -91,7 +91,7 @@ class Rig(Protocol):
         """Turn the tilt motor M1 to ``angle`` rad (0 horizontal)."""
         ...
 
-    def ping(self) -> Step:
+    def ping(self) -> Generator[simpy.Event, object, Reading]:
         """Emit once and wait for the echo; returns a :class:`Reading`."""
         ...
 
