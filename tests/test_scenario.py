@@ -240,6 +240,19 @@ def test_alias_bomb_is_cheap(tmp_path):
     assert len(problems) == 1 and "unknown key 'extra'" in problems[0]
 
 
+def test_deep_nesting_is_refused_with_its_line(tmp_path):
+    # The one YAML reading path (scenario and sweep files) bounds the depth.
+    path = tmp_path / "deep.yaml"
+    path.write_text("name: deep\nextra:\n  " + "[" * 200 + "]" * 200 + "\n")
+    with pytest.raises(
+        KitError, match=r"deep.yaml:3: is nested too deeply to be a scenario"
+    ):
+        ks.load(path)
+    ok = tmp_path / "ok.yaml"
+    ok.write_text("name: ok\nextra: " + "[" * fields.MAX_DEPTH + "]" * fields.MAX_DEPTH)
+    assert any("unknown key 'extra'" in p for p in ks.validate(ok))
+
+
 # --- special files, encodings, cost --------------------------------------------
 
 

@@ -325,11 +325,12 @@ def test_special_files_are_refused(tmp_path):
     (tmp_path / "empty.yaml").write_text("")
     with pytest.raises(KitError, match="is empty"):
         spec.load(tmp_path / "empty.yaml")
-    with pytest.raises(KitError, match="is not a regular file"):
+    # the scenario reader's messages: "is a character device, not a regular file"
+    with pytest.raises(KitError, match="is a character device, not a regular file"):
         spec.load(Path("/dev/zero"))  # would never end
     fifo = tmp_path / "fifo.yaml"
     os.mkfifo(fifo)
-    with pytest.raises(KitError, match="is not a regular file"):
+    with pytest.raises(KitError, match=r"is a FIFO \(named pipe\), not a regular file"):
         spec.load(fifo)
     room = write(tmp_path, f"scenarios: [{fifo}]\n", "fifo_room.yaml")
     with pytest.raises(KitError, match="is not a regular file"):

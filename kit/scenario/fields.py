@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import yaml
 
@@ -60,6 +61,9 @@ MAX_SCANS = 100
 MAX_SIDES = 720
 #: Most YAML aliases (``*name``) in one file: each may stand for a large value.
 MAX_ALIASES = 1_000
+#: Deepest nesting of lists and mappings in a scenario or sweep file (the
+#: shipped ones nest 5 deep).
+MAX_DEPTH = 50
 #: Most emissions of one run, robot.max_time / sensor.period (one SimPy event
 #: per period; ten million take some 40 s of simulation on one core).
 MAX_EMISSIONS = 10_000_000
@@ -88,13 +92,16 @@ class Field:
 
     path: str
     kind: str
-    default: object = None
+    #: The table's YAML value, whose type ``kind`` gives (int, float, str,
+    #: bool, a list or mapping for the structured kinds, None): ``Any`` so
+    #: that each reader states the type it takes.
+    default: Any = None
     unit: str = ""
     lo: float | None = None
     hi: float | None = None
     open: str = ""
-    choices: tuple = ()
-    aliases: tuple = ()
+    choices: tuple[str, ...] = ()
+    aliases: tuple[tuple[str, str], ...] = ()
     si: str = ""
     limit: bool = False
     notes: str = ""
@@ -183,12 +190,13 @@ robot.navigator              | nn1/threshold | nn1 |       |            |      |
 
 def _row(line: str) -> Field:
     path, kind, default, unit, limits, si, notes = (c.strip() for c in line.split("|"))
-    choices = aliases = ()
+    choices: tuple[str, ...] = ()
+    aliases: tuple[tuple[str, str], ...] = ()
     if "/" in kind:
         words, *old = kind.split()
         choices, aliases = (
             tuple(words.split("/")),
-            tuple(tuple(a.split("=")) for a in old),
+            tuple((a.split("=")[0], a.split("=")[1]) for a in old),
         )
         kind = "choice"
     num = int if kind == "int" else float
@@ -220,7 +228,7 @@ def section(name: str) -> tuple[Field, ...]:
     return tuple(f for f in FIELDS if f.section == name)
 
 
-def to_si(f: Field, value, cell: float = PAPER_CELL):
+def to_si(f: Field, value: Any, cell: float = PAPER_CELL) -> Any:
     """``value`` of field ``f`` in SI units (``cell``: the grid's, for cells)."""
     if value is None or f.si == "":
         return float(value) if f.kind == "float" and value is not None else value
@@ -230,7 +238,7 @@ def to_si(f: Field, value, cell: float = PAPER_CELL):
     return math.radians(value) if f.si == "rad" else value * scale
 
 
-def si_default(path: str):
+def si_default(path: str) -> Any:
     """The default of ``path`` in SI units (cells of the paper's grid)."""
     return to_si(FIELD[path], FIELD[path].default)
 

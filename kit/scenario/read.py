@@ -14,12 +14,15 @@ that the field's check reports with its path).
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import yaml
 
 from kit.errors import KitError
 from kit.files import read_regular
-from kit.scenario.fields import MAX_ALIASES, MAX_FILE_BYTES
+from kit.scenario.fields import MAX_ALIASES, MAX_DEPTH, MAX_FILE_BYTES
 from kit.scenario.values import Bad, describe, show
 from kit.scenario.values import text as text_of
 
@@ -28,7 +31,11 @@ _Y = "tag:yaml.org,2002:"
 _SAFE_TAGS = {_Y + t for t in "str int float bool null seq map merge value".split()}
 
 
-class Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+# libyaml's loader when PyYAML was built with it (the same API, in C).
+_Base: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class Loader(_Base):  # type: ignore[valid-type,misc]  # a base chosen at import
     """PyYAML's safe loader (libyaml's when there), reading floats as YAML 1.2
     does.
 
@@ -71,33 +78,60 @@ Loader.add_implicit_resolver(
 )
 
 
-class Lines(dict):
+class Lines(dict[str, int]):
     """Field path -> line of a parsed file; ``quoted``: paths of quoted scalars."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         super().__init__()
         self.quoted: set[str] = set()
 
 
-def read(path, source: str):
-    """``(data, lines)`` of the scenario file ``path``; KitError if unreadable."""
-    raw = read_regular(
-        path, MAX_FILE_BYTES, "scenario file", "kit.scenario.MAX_FILE_BYTES"
-    )
+@dataclass(frozen=True)
+class Kind:
+    """What kind of YAML file is read, for its limits and messages."""
+
+    #: What the messages call it: "scenario", "sweep file".
+    noun: str
+    #: What it must be when it is no mapping: "a scenario must be a mapping ...".
+    mapping: str
+    #: Largest file, bytes, and the constant that says so.
+    cap: int = MAX_FILE_BYTES
+    limit: str = "kit.scenario.MAX_FILE_BYTES"
+
+    @property
+    def file(self) -> str:
+        """The noun with "file" (``read_regular``'s messages)."""
+        return self.noun if self.noun.endswith("file") else self.noun + " file"
+
+
+#: A scenario file (``kit.scenario.load``).
+SCENARIO = Kind(
+    "scenario", "a scenario must be a mapping of sections (name:, grid:, room:, ...)"
+)
+
+
+def read(
+    path: str | Path, source: str, kind: Kind = SCENARIO
+) -> tuple[dict[str, Any], Lines]:
+    """``(data, lines)`` of the YAML file ``path`` (a scenario file, or another
+    ``kind``: a sweep file); KitError if unreadable."""
+    raw = read_regular(path, kind.cap, kind.file, kind.limit)
     if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
         raise KitError(f"{source}: is UTF-16 text; save it as UTF-8")
     if b"\0" in raw:
-        raise KitError(f"{source}: is a binary file, not a YAML scenario")
+        raise KitError(f"{source}: is a binary file, not a YAML {kind.noun}")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise KitError(
             f"{source}: is not UTF-8 text (byte {err.start}); is it a binary file?"
         ) from None
-    return parse(text, source)
+    return parse(text, source, kind)
 
 
-def parse(text: str, source: str):
+def parse(
+    text: str, source: str, kind: Kind = SCENARIO
+) -> tuple[dict[str, Any], Lines]:
     """``(data, lines)`` of YAML ``text``; KitError listing what is wrong."""
     loader = None
     try:
@@ -105,8 +139,9 @@ def parse(text: str, source: str):
         node = loader.get_single_node()
         if node is None:
             raise KitError(f"{source}: is empty (no YAML document in it)")
-        lines, problems = Lines(), []
-        _walk(node, "", lines, problems, source, {"seen": set(), "aliases": 0})
+        lines, problems = Lines(), list[str]()
+        state = _Walk(kind.noun)
+        _walk(node, "", lines, problems, source, state)
         if problems:
             raise Problems(source, problems)
         data = loader.construct_document(node)
@@ -129,14 +164,13 @@ def parse(text: str, source: str):
     except yaml.YAMLError as err:
         raise KitError(f"{source}: YAML error: {text_of(err)}") from None
     except RecursionError:
-        raise KitError(f"{source}: is nested too deeply to be a scenario") from None
+        raise KitError(f"{source}: is nested too deeply to be a {kind.noun}") from None
     finally:
         if loader is not None:
             loader.dispose()
     if not isinstance(data, dict):
         raise KitError(
-            f"{source}:{node.start_mark.line + 1}: a scenario must be a mapping of "
-            f"sections (name:, grid:, room:, ...), got {describe(data)}"
+            f"{source}:{node.start_mark.line + 1}: {kind.mapping}, got {describe(data)}"
         )
     return data, lines
 
@@ -153,29 +187,50 @@ class Problems(KitError):
         )
 
 
-def _walk(node, path, lines, problems, source, state, at=1):
+@dataclass
+class _Walk:
+    """What :func:`_walk` carries through the tree."""
+
+    noun: str
+    seen: set[int] = field(default_factory=set)
+    aliases: int = 0
+
+
+def _walk(
+    node: yaml.Node,
+    path: str,
+    lines: dict[str, int],
+    problems: list[str],
+    source: str,
+    state: _Walk,
+    at: int = 1,
+    depth: int = 0,
+) -> None:
     """Record the line of each field path (and, in :class:`Lines`, which
-    values were quoted); refuse tags that build objects.  Each node is walked
-    once; each further way to it is an alias (``*name``), counted up to
-    :data:`MAX_ALIASES` (``at``: the line of the node that holds it)."""
-    if id(node) in state["seen"]:
-        state["aliases"] += 1
-        if state["aliases"] == MAX_ALIASES + 1:
+    values were quoted); refuse tags that build objects and trees deeper than
+    :data:`MAX_DEPTH`.  Each node is walked once; each further way to it is an
+    alias (``*name``), counted up to :data:`MAX_ALIASES` (``at``: the line of
+    the node that holds it)."""
+    if id(node) in state.seen:
+        state.aliases += 1
+        if state.aliases == MAX_ALIASES + 1:
             problems.append(
                 f"{source}:{at}: more than {MAX_ALIASES} aliases (*name) "
                 "(kit.scenario.MAX_ALIASES)"
             )
         return
-    if state["aliases"] > MAX_ALIASES:
+    if state.aliases > MAX_ALIASES:
         return
-    state["seen"].add(id(node))
+    state.seen.add(id(node))
     line = node.start_mark.line + 1
+    if depth > MAX_DEPTH:
+        raise KitError(f"{source}:{line}: is nested too deeply to be a {state.noun}")
     if node.tag not in _SAFE_TAGS:
         tag = "!!" + node.tag[len(_Y) :] if node.tag.startswith(_Y) else node.tag
         problems.append(
             f"{source}:{line}: {path or 'the document'}: YAML tag "
-            f"{show(tag)} is not allowed: a scenario holds plain data only (numbers, "
-            "strings, lists, mappings); nothing was run"
+            f"{show(tag)} is not allowed: a {state.noun} holds plain data only "
+            "(numbers, strings, lists, mappings); nothing was run"
         )
     elif isinstance(node, yaml.ScalarNode):
         if node.style in ("'", '"') and isinstance(lines, Lines):
@@ -186,7 +241,7 @@ def _walk(node, path, lines, problems, source, state, at=1):
             name = key.value if isinstance(key, yaml.ScalarNode) else "?"
             sub = f"{path}.{name}" if path else str(name)
             if key.tag == _Y + "merge":
-                _walk(value, path, lines, problems, source, state, line)
+                _walk(value, path, lines, problems, source, state, line, depth)
                 continue
             if name in keys:
                 problems.append(
@@ -195,10 +250,10 @@ def _walk(node, path, lines, problems, source, state, at=1):
                 )
             keys.add(name)
             lines.setdefault(sub, key.start_mark.line + 1)
-            _walk(key, sub, {}, problems, source, state, line)
-            _walk(value, sub, lines, problems, source, state, line)
+            _walk(key, sub, {}, problems, source, state, line, depth + 1)
+            _walk(value, sub, lines, problems, source, state, line, depth + 1)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             sub = f"{path}[{i}]"
             lines.setdefault(sub, item.start_mark.line + 1)
-            _walk(item, sub, lines, problems, source, state, line)
+            _walk(item, sub, lines, problems, source, state, line, depth + 1)
