@@ -10,17 +10,25 @@ function added there.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from typing import Any
+
 import kit.scenario.fields as kf
 from kit import equations as eq
 
+#: The checked values: section -> field -> value, in the file's units.
+Values = dict[str, dict[str, Any]]
+#: What a rule yields: ``(field path, message)``.
+Problems = Iterator[tuple[str, str]]
 
-def _reset(v, *paths):
+
+def _reset(v: Values, *paths: str) -> None:
     for path in paths:
         section, _, key = path.rpartition(".")
         v[section][key] = kf.FIELD[path].default
 
 
-def grid_fits_in_memory(v):
+def grid_fits_in_memory(v: Values) -> Problems:
     """A run keeps the grid, its truth and its figures: cells, then bytes."""
     g = v["grid"]
     cells = g["cols"] * g["rows"]
@@ -38,7 +46,7 @@ def grid_fits_in_memory(v):
         _reset(v, "grid.cols", "grid.rows")
 
 
-def range_max_beyond_range_min(v):
+def range_max_beyond_range_min(v: Values) -> Problems:
     s = v["sensor"]
     if s["range_max"] <= s["range_min"]:
         yield (
@@ -51,19 +59,28 @@ def range_max_beyond_range_min(v):
         _reset(v, "sensor.range_min", "sensor.range_max")
 
 
-def burst_within_period(v):
-    s = v["sensor"]
-    if s["burst"] >= s["period"]:
+def _shorter(
+    v: Values, path: str, what: str, than: str, unit: str, why: str = ""
+) -> Problems:
+    """The field ``path`` must be less than the field ``than`` (same ``unit``)."""
+    a, b = _value(v, path), _value(v, than)
+    if a >= b:
         yield (
-            "sensor.burst",
-            (
-                f"the emission ({s['burst']:g} s) must be shorter than sensor.period "
-                f"({s['period']:g} s)"
-            ),
+            path,
+            f"{what} ({a:g} {unit}) must be shorter than {than} ({b:g} {unit}){why}",
         )
 
 
-def echo_back_within_period(v):
+def _value(v: Values, path: str) -> Any:
+    section, _, key = path.rpartition(".")
+    return v[section][key]
+
+
+def burst_within_period(v: Values) -> Problems:
+    return _shorter(v, "sensor.burst", "the emission", "sensor.period", "s")
+
+
+def echo_back_within_period(v: Values) -> Problems:
     s = v["sensor"]
     round_trip = 2.0 * s["range_max"] / float(eq.speed_of_sound(s["temperature"]))
     if s["period"] < round_trip:
@@ -78,7 +95,7 @@ def echo_back_within_period(v):
         )
 
 
-def thresholds_in_order(v):
+def thresholds_in_order(v: Values) -> Problems:
     m = v["model"]
     if m["t_e"] > m["t_o"]:
         yield (
@@ -90,19 +107,12 @@ def thresholds_in_order(v):
         )
 
 
-def step_within_safety(v):
-    r = v["robot"]
-    if r["step"] >= r["safety"]:
-        yield (
-            "robot.step",
-            (
-                f"one step ({r['step']:g} cells) must be shorter than robot.safety "
-                f"({r['safety']:g} cells), or the robot may step into an obstacle"
-            ),
-        )
+def step_within_safety(v: Values) -> Problems:
+    why = ", or the robot may step into an obstacle"
+    return _shorter(v, "robot.step", "one step", "robot.safety", "cells", why)
 
 
-def safety_within_sensor_range(v):
+def safety_within_sensor_range(v: Values) -> Problems:
     r, s, cell = v["robot"], v["sensor"], v["grid"]["cell"]
     d = r["safety"] * cell
     what = f"{r['safety']:g} cells = {d:g} m is"
@@ -124,7 +134,7 @@ def safety_within_sensor_range(v):
         )
 
 
-def move_long_enough(v):
+def move_long_enough(v: Values) -> Problems:
     step, cell = v["robot"]["step"], v["grid"]["cell"]
     if step * cell < kf.MIN_MOVE:
         yield (
@@ -136,7 +146,7 @@ def move_long_enough(v):
         )
 
 
-def pan_step_divides_90(v):
+def pan_step_divides_90(v: Values) -> Problems:
     ratio = 90 / v["robot"]["pan_step"]
     if abs(ratio - round(ratio)) > 1e-6:
         yield (
@@ -148,7 +158,7 @@ def pan_step_divides_90(v):
         )
 
 
-def actions_end_within_max_time(v):
+def actions_end_within_max_time(v: Values) -> Problems:
     """Each single action takes less than max_time (the controller looks at
     the clock between actions), so a run can stop in time."""
     r, s, cell = v["robot"], v["sensor"], v["grid"]["cell"]
@@ -189,7 +199,7 @@ def actions_end_within_max_time(v):
             )
 
 
-def emissions_bounded(v):
+def emissions_bounded(v: Values) -> Problems:
     """The ping clock ticks all through a run: at most MAX_EMISSIONS times."""
     t, period = v["robot"]["max_time"], v["sensor"]["period"]
     if t / period > kf.MAX_EMISSIONS:
@@ -203,7 +213,7 @@ def emissions_bounded(v):
         )
 
 
-RULES = (
+RULES: tuple[Callable[[Values], Problems], ...] = (
     grid_fits_in_memory,
     range_max_beyond_range_min,
     burst_within_period,
