@@ -162,3 +162,21 @@ def test_parquet_when_pyarrow_is_there(tmp_path):
     table = pq.read_table(tmp_path / "r.parquet").to_pylist()
     assert table[0]["f1"] == 0.5 and math.isnan(table[1]["f1"])
     assert table[0]["ends"] == '["repeat"]'
+
+
+def test_parquet_keeps_large_integers_exact(tmp_path):
+    # Integer columns went through float first: a seed above 2**53 lost digits.
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is not installed")
+    big = 2**62 + 1
+    with Table(tmp_path / "r.csv") as t:
+        t.append(row(big))
+        t.append(row(3))
+    write_parquet(tmp_path / "r.csv", tmp_path / "r.parquet")
+    seeds = [r["seed"] for r in pq.read_table(tmp_path / "r.parquet").to_pylist()]
+    assert seeds == [big, 3]
+
+
+def test_a_table_that_is_not_open_says_so(tmp_path):
+    t = Table(tmp_path / "r.csv")
+    with pytest.raises(RuntimeError, match="the table is not open"):
+        t.append(row(1))

@@ -23,6 +23,7 @@ import logging
 import os
 import time
 from collections.abc import Callable, Iterable
+from typing import Any
 
 from kit.errors import KitError
 from kit.sweep.table import MAX_ERROR, flatten
@@ -73,7 +74,12 @@ def execute(job: dict) -> dict:
     from kit import sim
 
     t0, c0 = time.perf_counter(), time.process_time()
-    out = {"metrics": {}, "error": None, "map": None, "kit_version": kit.__version__}
+    out: dict[str, Any] = {
+        "metrics": {},
+        "error": None,
+        "map": None,
+        "kit_version": kit.__version__,
+    }
     try:
         scenario = ks.from_dict(job["raw"], source=job["scenario"])
         result = sim.run(scenario, seed=job["seed"])

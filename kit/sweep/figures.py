@@ -14,11 +14,17 @@ variants) in the order they appear.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from pathlib import Path
 
-from kit.sweep.summary import numeric
+from kit.sweep.summary import mean_sd, numeric
 
 __all__ = ["axis_figure", "heat_map", "draw_all"]
+
+
+def _numbers(values: Iterable[object]) -> list[float]:
+    """The finite numbers among ``values`` (:func:`numeric`)."""
+    return [y for y in map(numeric, values) if y is not None]
 
 
 def _name(axis: str) -> str:
@@ -59,18 +65,16 @@ def axis_figure(rows, axis, metrics, path, title=""):
             shift = (i - (len(scenarios) - 1) / 2) * width if categorical else 0.0
             xs, means, sds = [], [], []
             for v in values:
-                ys = [
-                    numeric(r.get(metric))
+                ys = _numbers(
+                    r.get(metric)
                     for r in ok
                     if r["scenario"] == sc and repr(r.get(axis)) == repr(v)
-                ]
-                ys = [y for y in ys if y is not None]
+                )
                 if not ys:
                     continue
                 x = pos[repr(v)] + shift
                 ax.plot([x] * len(ys), ys, ".", color=f"C{i}", alpha=0.3, ms=4)
-                mean = sum(ys) / len(ys)
-                sd = (sum((y - mean) ** 2 for y in ys) / max(len(ys) - 1, 1)) ** 0.5
+                mean, sd = mean_sd(ys)
                 xs.append(x)
                 means.append(mean)
                 sds.append(sd)
@@ -124,14 +128,13 @@ def heat_map(rows, a, b, metric, path, title=""):
         grid = np.full((len(vb), len(va)), np.nan)
         for i, y in enumerate(vb):
             for j, x in enumerate(va):
-                ys = [
-                    numeric(r.get(metric))
+                ys = _numbers(
+                    r.get(metric)
                     for r in ok
                     if r["scenario"] == sc
                     and repr(r.get(a)) == repr(x)
                     and repr(r.get(b)) == repr(y)
-                ]
-                ys = [v for v in ys if v is not None]
+                )
                 if ys:
                     grid[i, j] = sum(ys) / len(ys)
         im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto")

@@ -44,6 +44,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import yaml
 from tqdm import tqdm
@@ -73,8 +74,9 @@ __all__ = [
 MAX_RUNS = 100_000
 #: The outputs a sweep can keep (``metrics`` always).
 KEEP = ("metrics", "map.npz")
-FIELDS = ("name", "scenario", "scenarios", "seeds", "set", "axes", "zip")
-FIELDS += ("variants", "keep", "show", "best")
+#: The fields of a sweep file.
+FIELDS: tuple[str, ...] = ("name", "scenario", "scenarios", "seeds", "set", "axes")
+FIELDS += ("zip", "variants", "keep", "show", "best")
 #: Default metrics of the pictures and the summary.
 SHOW = ("occupied_f1", "coverage")
 
@@ -244,10 +246,10 @@ def load(path, progress: bool = False) -> Sweep:
             for combo in combos:
                 bar.update(1)
                 over = {**fixed, **{p: v for p, (v, _) in combo.items()}, **ov}
-                wheres = [w for _, w in combo.values()] or [where]
+                at = [w for _, w in combo.values()] or [where]
                 if vname:
-                    wheres = [f"variants.{vname}"] + wheres
-                mapping = _try(problems, wheres[0], raw, over, label, together=over)
+                    at = [f"variants.{vname}", *at]
+                mapping = _try(problems, at[0], raw, over, label, together=over)
                 if mapping is None:
                     continue
                 h = scenario_hash(mapping)
@@ -256,7 +258,7 @@ def load(path, progress: bool = False) -> Sweep:
                 )
                 if h in seen:
                     problems.add(
-                        wheres[0],
+                        at[0],
                         f"{desc} gives the same {label} scenario as {seen[h]}",
                     )
                     continue
@@ -318,7 +320,7 @@ def _scenarios(problems, data, path: Path):
             )
             return []
         items = [(f"scenarios[{i}]", s) for i, s in enumerate(many)]
-    out, labels = [], {}
+    out, labels = [], dict[str, str]()
     for where, name in items:
         if not isinstance(name, str) or not name.strip():
             problems.add(where, f"must be a scenario file's path, got {_kind(name)}")
@@ -350,9 +352,14 @@ def _scenarios(problems, data, path: Path):
     return out
 
 
-def _axes(problems, data):
+#: One axis or zip group: its paths, a tuple of values per step, and the
+#: fields (for messages) each tuple's values come from.
+Axis = tuple[list[str], list[tuple[Any, ...]], list[tuple[str, ...]]]
+
+
+def _axes(problems: Problems, data: dict[str, Any]) -> list[Axis]:
     """[(paths, [value tuples], [field of each tuple])]: one per axis or zip group."""
-    out = []
+    out: list[Axis] = []
     axes = data.get("axes")
     if axes is not None and not isinstance(axes, dict):
         problems.add(
@@ -403,8 +410,10 @@ def _axes(problems, data):
                 where, f"the lists of a zip group have the same length, got {sizes}"
             )
             continue
-        ws = [tuple(f"{where}.{p}[{i}]" for p in paths) for i in range(len(columns[0]))]
-        out.append((paths, list(zip(*columns, strict=True)), ws))
+        wheres = [
+            tuple(f"{where}.{p}[{i}]" for p in paths) for i in range(len(columns[0]))
+        ]
+        out.append((paths, list(zip(*columns, strict=True)), wheres))
     seen = set()
     for paths, _, wheres in out:
         for p, w in zip(paths, wheres[0], strict=True):
@@ -442,7 +451,7 @@ def _variants(problems, data) -> dict[str, dict]:
             f"got {_kind(value)}",
         )
         return {}
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for name, ov in value.items():
         if not isinstance(name, str) or not name.strip():
             problems.add("variants", f"a variant's name is a string, got {_kind(name)}")

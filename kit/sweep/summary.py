@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-__all__ = ["groups", "best", "text", "markdown", "numeric"]
+__all__ = ["groups", "best", "text", "markdown", "numeric", "mean_sd"]
 
 
 def numeric(value) -> float | None:
@@ -33,7 +33,8 @@ def numeric(value) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def _mean_sd(values: list[float]) -> tuple[float, float]:
+def mean_sd(values: list[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (0 for one value) of ``values``."""
     n = len(values)
     mean = sum(values) / n
     sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else 0.0
@@ -70,7 +71,7 @@ def groups(rows, columns, metrics) -> list[dict]:
                 g["_values"][m].append(v)
     for g in out.values():
         for m, values in g.pop("_values").items():
-            g[m] = (*_mean_sd(values), len(values)) if values else None
+            g[m] = (*mean_sd(values), len(values)) if values else None
     return list(out.values())
 
 

@@ -35,6 +35,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any, BinaryIO, TextIO
 
 from kit.errors import KitError
 
@@ -197,8 +198,16 @@ class Table:
         self.header: list[str] = []
         self.rows: list[dict] = []
         self.malformed = 0
-        self._file = None
-        self._lock = None
+        self._file: BinaryIO | None = None
+        self._lock: TextIO | None = None
+
+    def _out(self) -> BinaryIO:
+        """The open file, or an error saying the table is not open."""
+        if self._file is None:
+            raise RuntimeError(
+                f"{self.path}: the table is not open (use it as `with Table(...)`)"
+            )
+        return self._file
 
     def __enter__(self) -> Table:
         import fcntl
@@ -259,9 +268,10 @@ class Table:
             self._rewrite(_order([*self.header, *row], self.params))
             return
         line = _csv_line([encode(row.get(c)) for c in self.header])
-        self._file.write(line.encode("utf-8"))
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        out = self._out()
+        out.write(line.encode("utf-8"))
+        out.flush()
+        os.fsync(out.fileno())
 
     def _rewrite(self, header: list[str]) -> None:
         from kit.report import atomic_write
@@ -276,7 +286,7 @@ class Table:
                 f.flush()
                 os.fsync(f.fileno())
 
-        self._file.close()
+        self._out().close()
         atomic_write(self.path, write)
         self.header = header
         self._file = open(self.path, "ab")  # noqa: SIM115
@@ -293,18 +303,17 @@ def write_parquet(csv_path, parquet_path) -> Path | None:
 
     rows = read(csv_path)
     names = _order([k for r in rows for k in r])
-    columns = {}
+    columns: dict[str, list[Any]] = {}
     for name in names:
         values = [r.get(name) for r in rows]
         kinds = {type(v) for v in values if v is not None}
-        if kinds <= {int, float} and kinds:
-            values = [math.nan if v is None else float(v) for v in values]
-            if kinds == {int} and not any(
-                v is None for v in (r.get(name) for r in rows)
-            ):
-                values = [int(v) for v in values]
+        if kinds == {int} and None not in values:
+            columns[name] = list(values)  # ints as they are (a float loses digits)
+        elif kinds <= {int, float} and kinds:
+            columns[name] = [math.nan if v is None else float(v) for v in values]
         elif kinds - {str}:
-            values = [None if v is None else encode(v) for v in values]
-        columns[name] = values
+            columns[name] = [None if v is None else encode(v) for v in values]
+        else:
+            columns[name] = values
     table = pa.table(columns)
     return atomic_write(parquet_path, lambda tmp: pq.write_table(table, tmp))
