@@ -37,6 +37,22 @@ def add_folder_option(parser, flag: str, help: str) -> None:
     parser.add_argument(flag, type=Path, default=None, metavar="DIR", help=help)
 
 
+#: The help of a rig's ``--seed`` (``kit rig emulate``, ``kit rig simavr``).
+ECHO_SEED = "seed of the echoes (default: scenario's)"
+
+
+def add_seed_option(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    help: str,
+    default: int | None = None,
+    metavar: str | None = None,
+) -> None:
+    """Add ``--seed`` (an integer >= 0, :func:`seed`)."""
+    parser.add_argument(
+        "--seed", type=seed, default=default, metavar=metavar, help=help
+    )
+
+
 def seed(text: str) -> int:
     """The type of a ``--seed N`` option: an integer >= 0, as NumPy's generators
     take (argparse says what is wrong and exits 2)."""

@@ -7,6 +7,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 from kit import grading
 from kit.cli import add_folder_option, bounded
@@ -144,20 +145,24 @@ def _limits(args: argparse.Namespace) -> grading.Limits:
     return grading.Limits(**values)
 
 
-def _sandbox_note(args: argparse.Namespace) -> None:
+def _sandboxed(args: argparse.Namespace) -> dict[str, Any]:
+    """The options ``kit check`` and ``kit grade`` share (timeout, limits,
+    sandbox), as keyword arguments; says on stderr how the code is sandboxed."""
     print(grading.sandbox_status(not args.no_sandbox), file=sys.stderr)
-
-
-def _check(args: argparse.Namespace) -> int:
-    _sandbox_note(args)
-    records = grading.check(
-        args.lesson,
-        args.lessons,
+    return dict(
         timeout=args.timeout,
-        reference_mode=args.reference,
         limits=_limits(args),
         sandbox=not args.no_sandbox,
         require_sandbox=args.require_sandbox,
+    )
+
+
+def _check(args: argparse.Namespace) -> int:
+    records = grading.check(
+        args.lesson,
+        args.lessons,
+        reference_mode=args.reference,
+        **_sandboxed(args),
     )
     for line in grading.score_lines(records, verbose=True):
         print(line)
@@ -165,19 +170,15 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _grade(args: argparse.Namespace) -> int:
-    _sandbox_note(args)
     grades = grading.grade(
         args.submissions,
         args.lessons,
         tests=args.tests,
         jobs=args.jobs,
-        timeout=args.timeout,
         only=args.lesson,
         progress=not args.no_progress,
-        limits=_limits(args),
-        sandbox=not args.no_sandbox,
-        require_sandbox=args.require_sandbox,
         student_timeout=args.student_timeout,
+        **_sandboxed(args),
     )
     written = grades.write(args.out or args.submissions, format=args.format)
     print(grades.table())

@@ -20,7 +20,14 @@ import math
 import sys
 from pathlib import Path
 
-from kit.cli import add_folder_option, bounded, finite_float, seed
+from kit.cli import (
+    ECHO_SEED,
+    add_folder_option,
+    add_seed_option,
+    bounded,
+    finite_float,
+    seed,
+)
 from kit.errors import KitError
 
 
@@ -64,12 +71,7 @@ def register(subparsers) -> None:
         ),
     )
     emulate.add_argument("scenario", type=Path, metavar="SCENARIO")
-    emulate.add_argument(
-        "--seed",
-        type=seed,
-        default=None,
-        help="seed of the echoes (default: scenario's)",
-    )
+    add_seed_option(emulate, ECHO_SEED)
     emulate.add_argument(
         "--fault-seed", type=seed, default=0, help="seed of the faults (default 0)"
     )

@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from kit.cli import add_folder_option, bounded, seed
+from kit.cli import add_folder_option, add_seed_option, bounded
 from kit.errors import KitError
 
 #: The marker file present while a run writes into its folder.
@@ -53,12 +53,8 @@ def register(subparsers) -> None:
         ),
     )
     add_folder_option(p, "--out", "output folder (default: runs/<scenario file stem>/)")
-    p.add_argument(
-        "--seed",
-        type=seed,
-        default=None,
-        metavar="N",
-        help="seed of the run's random draws (default: the scenario's seed)",
+    add_seed_option(
+        p, "seed of the run's random draws (default: the scenario's seed)", metavar="N"
     )
     p.add_argument(
         "--realtime",

@@ -13,7 +13,7 @@ import signal
 import sys
 from pathlib import Path
 
-from kit.cli import seed
+from kit.cli import ECHO_SEED, add_seed_option
 from kit.errors import KitError
 
 TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny_room.yaml"
@@ -35,12 +35,7 @@ def register(sub) -> None:
         ),
     )
     p.add_argument("scenario", type=Path, nargs="?", default=TINY, metavar="SCENARIO")
-    p.add_argument(
-        "--seed",
-        type=seed,
-        default=None,
-        help="seed of the echoes (default: scenario's)",
-    )
+    add_seed_option(p, ECHO_SEED)
     p.add_argument(
         "--no-base",
         action="store_true",

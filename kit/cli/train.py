@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kit.cli import seed
+from kit.cli import add_seed_option
 from kit.errors import KitError
 
 
@@ -33,9 +33,7 @@ def register(subparsers):
         ),
     )
     p.add_argument("net", choices=("nn1", "nn2"), help="which network to train")
-    p.add_argument(
-        "--seed", type=seed, default=0, help="random seed (default 0, as shipped)"
-    )
+    add_seed_option(p, "random seed (default 0, as shipped)", default=0)
     p.add_argument(
         "--out",
         type=Path,
