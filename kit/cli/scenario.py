@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kit import scenario as ks
 from kit.errors import KitError
 from kit.scenario.values import text
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
 
 
 def register(subparsers) -> None:
@@ -146,7 +150,7 @@ def draw(scenario):
             color="tab:green",
             fontsize=9,
         )
-    handles = [
+    handles: list[Artist] = [
         Patch(facecolor=colours[m], edgecolor="black", label=literal(m)) for m in names
     ]
     handles.append(ax.plot([], [], "o", color="tab:green", label="start, heading")[0])

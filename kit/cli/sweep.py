@@ -15,6 +15,7 @@ import argparse
 import shlex
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from kit.cli import add_folder_option
@@ -188,8 +189,7 @@ def _run(args, sweep, todo, table, out) -> None:
                 folder = out / "maps" / run.scenario
                 folder.mkdir(parents=True, exist_ok=True)
                 atomic_write(
-                    folder / f"{run.hash}_seed{run.seed}.npz",
-                    lambda tmp: Path(tmp).write_bytes(map_bytes),
+                    folder / f"{run.hash}_seed{run.seed}.npz", _writer(map_bytes)
                 )
             table.append(row)
             failures += row["status"] == "failed"
@@ -235,5 +235,14 @@ def _report(args, sweep, grouped, show, metric, figures) -> None:
         command=command,
         figures=links,
     )
-    atomic_write(report, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    atomic_write(report, _writer(text.encode("utf-8")))
     print(f"wrote {report} (figures in {pictures}/)")
+
+
+def _writer(data: bytes) -> Callable[[str], None]:
+    """``atomic_write``'s writer of ``data`` into its temporary file."""
+
+    def write(tmp: str) -> None:
+        Path(tmp).write_bytes(data)
+
+    return write
