@@ -14,7 +14,9 @@ import importlib
 import math
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 from kit import __version__
 from kit.errors import KitError
@@ -32,7 +34,9 @@ COMMANDS: list[str] = [
 ]
 
 
-def add_folder_option(parser, flag: str, help: str) -> None:
+def add_folder_option(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag: str, help: str
+) -> None:
     """Add the option ``flag DIR``: a folder (a Path), None when not given."""
     parser.add_argument(flag, type=Path, default=None, metavar="DIR", help=help)
 
@@ -90,7 +94,7 @@ def finite_float(text: str, lo: float | None = None, hi: float | None = None) ->
     return value
 
 
-def bounded(lo: float, hi: float):
+def bounded(lo: float, hi: float) -> Callable[[str], float]:
     """A :func:`finite_float` type within ``[lo, hi]`` (``type=bounded(0, 60)``)."""
 
     def number(text: str) -> float:
@@ -103,7 +107,7 @@ def bounded(lo: float, hi: float):
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (and exit status 2)."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

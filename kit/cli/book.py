@@ -8,11 +8,12 @@ contents and equations typeset offline (:mod:`kit.book`).  Open
 
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
 
-def register(subparsers):
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "book",
         help="build the lessons as a static HTML book",
@@ -41,7 +42,7 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from kit import book
     from kit.errors import KitError
 

@@ -15,7 +15,7 @@ from kit.errors import KitError
 from kit.grading.checks import seconds
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "check",
         help="grade one lesson's exercise.py and show each test's points and hint",

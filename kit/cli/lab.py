@@ -12,6 +12,7 @@ command prints the address to open.  As root, JupyterLab needs
 
 from __future__ import annotations
 
+import argparse
 import os
 import secrets
 import shutil
@@ -23,7 +24,7 @@ from pathlib import Path
 from kit.errors import KitError
 
 
-def register(subparsers):
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "lab",
         help="open the lessons in JupyterLab and print the address",
@@ -107,7 +108,7 @@ def command(lessons: Path, port: int, token: str, browser: bool) -> list[str]:
     return cmd
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from kit.grading import find_lessons_dir
 
     if args.copy is not None and args.lessons is not None:

@@ -16,9 +16,12 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from kit.cli import (
     ECHO_SEED,
@@ -30,8 +33,12 @@ from kit.cli import (
 )
 from kit.errors import KitError
 
+if TYPE_CHECKING:
+    from kit.scenario import Scenario
+    from kit.sim import RunResult
 
-def register(subparsers) -> None:
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "rig",
         help="the lab's serial sonar rig: list ports, check a rig, emulate one",
@@ -164,7 +171,7 @@ def _link_arguments(p, prefix: str = "") -> None:
     )
 
 
-def add_run_arguments(p) -> None:
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
     """The options ``kit run`` takes to drive a serial rig."""
     g = p.add_argument_group("serial rig (hardware/)")
     g.add_argument(
@@ -219,7 +226,12 @@ def pose_arg(text: str) -> tuple[float, float, float]:
     return (x, y, math.radians(h))
 
 
-def run_on_rig(scenario, args, out: Path, progress=None):
+def run_on_rig(
+    scenario: Scenario,
+    args: argparse.Namespace,
+    out: Path,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> RunResult:
     """``kit run --rig``: the controller on the serial rig; a ``RunResult``."""
     from kit.rig import operator as ko
 
@@ -240,19 +252,19 @@ def run_on_rig(scenario, args, out: Path, progress=None):
 
 
 def run_rig(
-    scenario,
+    scenario: Scenario,
     port: str,
     *,
-    session_path,
+    session_path: str | Path,
     timeout: float = 0.5,
     retries: int = 8,
     handshake: float = 5.0,
     baudrate: int = 115200,
-    operator=None,
-    progress=None,
-    serial_port=None,
-    start=None,
-):
+    operator: Callable[..., Any] | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    serial_port: Any = None,
+    start: Any = None,
+) -> RunResult:
     """Run the usual controller on the serial rig at ``port``; a ``RunResult``.
 
     The same as :func:`kit.sim.run` with a :class:`kit.rig.serial.SerialRig`
@@ -343,7 +355,7 @@ def _where(session) -> str:
 # --- sub-commands -------------------------------------------------------------------
 
 
-def cmd_ports(args) -> int:
+def cmd_ports(args: argparse.Namespace) -> int:
     from serial.tools import list_ports
 
     ports = sorted(list_ports.comports(), key=lambda p: p.device)
@@ -356,7 +368,7 @@ def cmd_ports(args) -> int:
     return 0
 
 
-def cmd_doctor(args) -> int:
+def cmd_doctor(args: argparse.Namespace) -> int:
     import simpy
 
     from kit.rig import operator as ko
@@ -457,7 +469,7 @@ def cmd_doctor(args) -> int:
     return 0
 
 
-def cmd_emulate(args) -> int:
+def cmd_emulate(args: argparse.Namespace) -> int:
     from kit import scenario as ks
     from kit.rig import emulator
 
@@ -509,7 +521,7 @@ def cmd_emulate(args) -> int:
     return 0
 
 
-def cmd_replay(args) -> int:
+def cmd_replay(args: argparse.Namespace) -> int:
     import numpy as np
 
     from kit.rig import session

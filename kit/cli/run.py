@@ -12,6 +12,7 @@ the folder; a run killed half-way leaves it there, and the next run says so.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
@@ -29,7 +30,7 @@ MARKER = ".kit-run-in-progress"
 LOCK = ".kit-run.lock"
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "run",
         help="simulate the rig in a scenario's room and write the map and figures",
@@ -267,7 +268,7 @@ def _summary(result, paths: dict, out: Path) -> str:
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     from kit import scenario, sim
 
     sc = scenario.load(args.scenario)

@@ -9,6 +9,7 @@ with an arrow along its heading, and the stop point, to a PNG.
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
     from matplotlib.artist import Artist
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "validate",
         help="check scenario files and list every problem",
@@ -62,7 +63,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=show_command)
 
 
-def validate_command(args) -> int:
+def validate_command(args: argparse.Namespace) -> int:
     status = 0
     for path in args.files:
         problems = ks.validate(path)
@@ -75,7 +76,7 @@ def validate_command(args) -> int:
     return status
 
 
-def show_command(args) -> int:
+def show_command(args: argparse.Namespace) -> int:
     scenario = ks.load(args.file)
     out = args.out if args.out is not None else Path(args.file.stem + ".png")
     if out.suffix.lower() != ".png":

@@ -9,6 +9,7 @@ scans the room through the firmware.  See :mod:`kit.rig.simavr`.
 
 from __future__ import annotations
 
+import argparse
 import signal
 import sys
 from pathlib import Path
@@ -19,7 +20,7 @@ from kit.errors import KitError
 TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny_room.yaml"
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``simavr`` to ``kit rig``'s sub-commands."""
     p = sub.add_parser(
         "simavr",
@@ -61,7 +62,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simavr)
 
 
-def cmd_simavr(args) -> int:
+def cmd_simavr(args: argparse.Namespace) -> int:
     from kit import scenario as ks
     from kit.rig.simavr import SimavrRig
 

@@ -34,7 +34,7 @@ def _workers(text: str) -> int:
     return value
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "sweep",
         help="run a scenario over many settings and seeds (on Dask) into one table",
@@ -96,7 +96,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=main)
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     from kit.sweep import spec, summary
     from kit.sweep.table import Table, write_parquet
 

@@ -12,13 +12,15 @@ shipped in ``kit/data/`` are ``kit train nn1 --out kit/data/nn1.npz`` and
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
+from typing import Any
 
 from kit.cli import add_seed_option
 from kit.errors import KitError
 
 
-def register(subparsers):
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "train",
         help="train NN1 or NN2 and save the weights and the learning curve",
@@ -50,7 +52,7 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def plot_curve(net, report, path):
+def plot_curve(net: Any, report: Any, path: Path) -> Path:
     """Save the learning curve (E_G per epoch, log scale) as a PNG."""
     # The Agg canvas, without pyplot: no window, no change of anyone's backend.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -77,7 +79,7 @@ def plot_curve(net, report, path):
     return path
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     from kit import nets
 
     if args.every < 1:
