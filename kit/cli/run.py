@@ -12,6 +12,7 @@ the folder; a run killed half-way leaves it there, and the next run says so.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
@@ -20,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from kit.cli import add_folder_option, bounded, seed
+from kit.cli import add_folder_option, add_seed_option, bounded
 from kit.errors import KitError
 
 #: The marker file present while a run writes into its folder.
@@ -29,7 +30,7 @@ MARKER = ".kit-run-in-progress"
 LOCK = ".kit-run.lock"
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "run",
         help="simulate the rig in a scenario's room and write the map and figures",
@@ -53,12 +54,8 @@ def register(subparsers) -> None:
         ),
     )
     add_folder_option(p, "--out", "output folder (default: runs/<scenario file stem>/)")
-    p.add_argument(
-        "--seed",
-        type=seed,
-        default=None,
-        metavar="N",
-        help="seed of the run's random draws (default: the scenario's seed)",
+    add_seed_option(
+        p, "seed of the run's random draws (default: the scenario's seed)", metavar="N"
     )
     p.add_argument(
         "--realtime",
@@ -271,7 +268,7 @@ def _summary(result, paths: dict, out: Path) -> str:
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     from kit import scenario, sim
 
     sc = scenario.load(args.scenario)

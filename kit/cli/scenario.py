@@ -9,8 +9,10 @@ with an arrow along its heading, and the stop point, to a PNG.
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,8 +20,11 @@ from kit import scenario as ks
 from kit.errors import KitError
 from kit.scenario.values import text
 
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
 
-def register(subparsers) -> None:
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "validate",
         help="check scenario files and list every problem",
@@ -58,7 +63,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=show_command)
 
 
-def validate_command(args) -> int:
+def validate_command(args: argparse.Namespace) -> int:
     status = 0
     for path in args.files:
         problems = ks.validate(path)
@@ -71,7 +76,7 @@ def validate_command(args) -> int:
     return status
 
 
-def show_command(args) -> int:
+def show_command(args: argparse.Namespace) -> int:
     scenario = ks.load(args.file)
     out = args.out if args.out is not None else Path(args.file.stem + ".png")
     if out.suffix.lower() != ".png":
@@ -146,7 +151,7 @@ def draw(scenario):
             color="tab:green",
             fontsize=9,
         )
-    handles = [
+    handles: list[Artist] = [
         Patch(facecolor=colours[m], edgecolor="black", label=literal(m)) for m in names
     ]
     handles.append(ax.plot([], [], "o", color="tab:green", label="start, heading")[0])

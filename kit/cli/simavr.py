@@ -9,17 +9,18 @@ scans the room through the firmware.  See :mod:`kit.rig.simavr`.
 
 from __future__ import annotations
 
+import argparse
 import signal
 import sys
 from pathlib import Path
 
-from kit.cli import seed
+from kit.cli import ECHO_SEED, add_seed_option
 from kit.errors import KitError
 
 TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny_room.yaml"
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``simavr`` to ``kit rig``'s sub-commands."""
     p = sub.add_parser(
         "simavr",
@@ -35,12 +36,7 @@ def register(sub) -> None:
         ),
     )
     p.add_argument("scenario", type=Path, nargs="?", default=TINY, metavar="SCENARIO")
-    p.add_argument(
-        "--seed",
-        type=seed,
-        default=None,
-        help="seed of the echoes (default: scenario's)",
-    )
+    add_seed_option(p, ECHO_SEED)
     p.add_argument(
         "--no-base",
         action="store_true",
@@ -66,7 +62,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simavr)
 
 
-def cmd_simavr(args) -> int:
+def cmd_simavr(args: argparse.Namespace) -> int:
     from kit import scenario as ks
     from kit.rig.simavr import SimavrRig
 
