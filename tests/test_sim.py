@@ -10,6 +10,7 @@ import simpy
 
 from kit import geometry, sim
 from kit.rig import US, Rig, ticks
+from kit.scenario import Robot
 from kit.sensor import Sensor
 
 
@@ -43,14 +44,14 @@ class BoxWorld:
         )
 
 
-ROBOT = {
-    "speed": 0.2,
-    "turn_time": 1.0,
-    "pan_step": math.radians(1.8),
-    "pan_rate": 200.0,
-    "tilt_step": math.radians(1.8),
-    "tilt_rate": 200.0,
-}
+ROBOT = Robot(
+    speed=0.2,
+    turn_time=1.0,
+    pan_step=math.radians(1.8),
+    pan_rate=200.0,
+    tilt_step=math.radians(1.8),
+    tilt_rate=200.0,
+)
 
 
 def make_rig(world=None, pose=(1.0, 1.5, 0.0), **kw):

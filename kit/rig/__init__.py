@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Generator
 from dataclasses import asdict, dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import simpy
 
@@ -67,6 +67,53 @@ class Reading:
 
 
 Step = Generator[simpy.Event, object, object]
+
+
+class RobotParams(Protocol):
+    """What a rig reads of a scenario's robot (:class:`kit.scenario.Robot`).
+
+    ``speed`` m/s, ``turn_time`` s per 90 deg turn, ``pan_step`` and
+    ``tilt_step`` rad, ``pan_rate`` and ``tilt_rate`` steps/s.
+    """
+
+    @property
+    def speed(self) -> float: ...
+    @property
+    def turn_time(self) -> float: ...
+    @property
+    def pan_step(self) -> float: ...
+    @property
+    def pan_rate(self) -> float: ...
+    @property
+    def tilt_step(self) -> float: ...
+    @property
+    def tilt_rate(self) -> float: ...
+
+
+def robot_of(robot: object, who: str) -> RobotParams:
+    """``robot`` when it is a :class:`kit.scenario.Robot`; TypeError otherwise.
+
+    A rig takes its motors' and base's figures from one typed form only, so a
+    mapping (or any other object) cannot silently fall back on defaults for
+    the fields it lacks or misspells.
+
+    >>> from kit.scenario import Robot
+    >>> robot_of(Robot(speed=0.5), "SimRig").speed
+    0.5
+    >>> robot_of({"speed": 0.5}, "SimRig")
+    Traceback (most recent call last):
+    ...
+    TypeError: SimRig: robot must be a kit.scenario.Robot (a scenario's robot, or Robot(speed=..., ...)), not a dict
+    """  # noqa: E501
+    from kit.scenario.objects import Robot
+
+    if not isinstance(robot, Robot):
+        raise TypeError(
+            f"{who}: robot must be a kit.scenario.Robot (a scenario's robot, or "
+            f"Robot(speed=..., ...)), not a {type(robot).__name__}"
+        )
+    checked: Any = robot  # Robot is made by dataclasses.make_dataclass
+    return checked
 
 
 @runtime_checkable

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from simpy.core import SimTime
 
 from kit.rig import US
 
@@ -74,9 +75,13 @@ class EventLog:
     __slots__ = ("rows",)
 
     def __init__(self) -> None:
-        self.rows: list[tuple[int, int, float, float]] = []
+        # t is simpy's clock (typed int | float), integer ticks in the kit.
+        self.rows: list[tuple[SimTime, int, float, float]] = []
 
-    def append(self, t: int, kind: int, a: float = math.nan, b: float = math.nan):
+    def append(
+        self, t: SimTime, kind: int, a: float = math.nan, b: float = math.nan
+    ) -> None:
+        """Log one event of ``kind`` at ``t`` us (``a``, ``b``: see EVENT_KINDS)."""
         self.rows.append((t, kind, a, b))
 
     def __len__(self) -> int:
@@ -88,9 +93,11 @@ class EventLog:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as NumPy arrays ``t`` (int64 us), ``kind`` (int8), ``a``, ``b``."""
-        if not self.rows:
-            t, k, a, b = (), (), (), ()
-        else:
+        t: tuple[SimTime, ...] = ()
+        k: tuple[int, ...] = ()
+        a: tuple[float, ...] = ()
+        b: tuple[float, ...] = ()
+        if self.rows:
             t, k, a, b = zip(*self.rows, strict=True)
         return {
             "t": np.asarray(t, dtype=np.int64),

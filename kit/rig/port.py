@@ -14,12 +14,15 @@ import re
 import sys
 import tempfile
 import time
+import weakref
 from pathlib import Path
+from typing import Protocol
 
 import serial
 
 from kit.errors import KitError
 
+_TermiosError: type[Exception]
 try:  # a pulled cable can fail in termios (tcdrain) rather than in pyserial
     from termios import error as _TermiosError
 except ImportError:  # not POSIX
@@ -30,6 +33,24 @@ PORT_ERRORS = (serial.SerialException, OSError, _TermiosError)
 
 #: Timeout of one read from the port, s: replies are awaited in slices of it.
 READ_TIMEOUT = 0.02
+
+
+class SerialPort(Protocol):
+    """What the kit uses of a pyserial port (:func:`open_port`'s, or any)."""
+
+    timeout: float | None
+
+    @property
+    def in_waiting(self) -> int: ...
+    def read(self, size: int = 1) -> bytes: ...
+    def write(self, data: bytes, /) -> int | None: ...
+    def flush(self) -> None: ...
+    def reset_input_buffer(self) -> None: ...
+    def close(self) -> None: ...
+
+
+#: The lock of each port :func:`open_port` opened, released by :func:`close_port`.
+_LOCKS: weakref.WeakKeyDictionary[object, PortLock] = weakref.WeakKeyDictionary()
 
 # ``kitemu://`` (kit.rig.urlhandler.protocol_kitemu) for serial_for_url.
 if "kit.rig.urlhandler" not in serial.protocol_handler_packages:
@@ -44,7 +65,7 @@ class PortLock:
     ``flock`` while held, so a program that died leaves no stale claim.
     """
 
-    def __init__(self, url: str):
+    def __init__(self, url: str) -> None:
         name = url
         if name.startswith("spy://"):  # pyserial's spy wraps a real port
             name = name[len("spy://") :].split("?", 1)[0]
@@ -52,7 +73,7 @@ class PortLock:
         safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_")
         self.path = Path(tempfile.gettempdir()) / f"kit-rig-{safe}.lock"
         self.url = url
-        self._fd = None
+        self._fd: int | None = None
 
     def acquire(self) -> None:
         """Take the port, or raise KitError naming the program that holds it."""
@@ -97,7 +118,7 @@ class PortLock:
         self._fd = fd
 
     @staticmethod
-    def _holder(fd) -> str:
+    def _holder(fd: int) -> str:
         """Who holds the lock, as its file says (read with care: anyone can write)."""
         try:
             info = json.loads(os.pread(fd, 4096, 0) or b"{}")
@@ -110,7 +131,8 @@ class PortLock:
         return "".join(ch if ch.isprintable() else "?" for ch in text)
 
     def release(self) -> None:
-        fd = getattr(self, "_fd", None)
+        """Give the port up (and remove the lock file)."""
+        fd = self._fd
         if fd is not None:
             self._fd = None
             try:
@@ -120,11 +142,13 @@ class PortLock:
             os.close(fd)  # closing drops the flock
 
 
-def open_port(url: str, baudrate: int = 115200, timeout: float = READ_TIMEOUT):
+def open_port(
+    url: str, baudrate: int = 115200, timeout: float = READ_TIMEOUT
+) -> SerialPort:
     """Open ``url`` exclusively with :func:`serial.serial_for_url`.
 
-    The port object gets a ``kit_lock`` (:class:`PortLock`), which
-    :func:`close_port` releases.  KitError if it cannot be opened or is in use.
+    The port's :class:`PortLock` is held until :func:`close_port` releases
+    it.  KitError if it cannot be opened or is in use.
     """
     lock = PortLock(url)
     lock.acquire()
@@ -143,16 +167,16 @@ def open_port(url: str, baudrate: int = 115200, timeout: float = READ_TIMEOUT):
             f"{url}: cannot open the serial port ({err}); is the rig plugged in? "
             "'kit rig ports' lists the ports"
         ) from None
-    ser.kit_lock = lock
+    _LOCKS[ser] = lock
     return ser
 
 
-def close_port(ser) -> None:
+def close_port(ser: SerialPort) -> None:
     """Close a port from :func:`open_port` (or any pyserial port) and its lock."""
     try:
         ser.close()
     except PORT_ERRORS:
         pass
-    lock = getattr(ser, "kit_lock", None)
+    lock = _LOCKS.pop(ser, None)
     if lock is not None:
         lock.release()

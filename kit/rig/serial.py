@@ -6,18 +6,9 @@ port name (``/dev/ttyACM0``, ``COM3``), ``loop://`` or ``socket://host:port``
 all work.  Each action does its blocking I/O and then yields the wall time it
 took as a SimPy timeout, so the controller of ``kit.sim`` drives it unchanged.
 
-What it guards against:
+What it guards against (the line itself, the handshake, damaged and lost
+lines and a device that stops answering, is :class:`kit.rig.link.Link`'s):
 
-- the Arduino's reset when the port opens: the handshake sends ``$V?`` again
-  and again until the firmware answers (or ``handshake`` seconds pass), then
-  checks the protocol major version;
-- damaged and lost lines: every reply has a timeout, checksums are checked,
-  the reader resynchronises on ``$``, and a command whose reply is lost is sent
-  again with the same sequence number (the firmware answers a repeat with its
-  last reply and never acts twice), at most ``retries`` times;
-- a device that stops answering or vanishes: a :class:`kit.errors.KitError`
-  naming the port, the command and what happened, and telling a silent device
-  from one whose lines arrive garbled;
 - a second program on the same port: the port is opened exclusively (a lock
   file naming the holder's PID, and pyserial's ``exclusive=True``);
 - a rig whose state is not what the host believes: after the handshake (a
@@ -35,19 +26,30 @@ controller sees it.
 from __future__ import annotations
 
 import math
-import secrets
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
+from types import TracebackType
+from typing import TYPE_CHECKING
+
+import simpy
 
 from kit.errors import KitError
-from kit.rig import Reading, ticks
+from kit.rig import Reading, RobotParams, robot_of, ticks
 from kit.rig import protocol as pr
-from kit.rig.events import HALF_PI, TWO_PI, snap_heading  # noqa: F401
+from kit.rig.events import EVENT_KINDS, TWO_PI, EventLog, snap_heading
+from kit.rig.link import Link
 from kit.rig.operator import Room, prompt_operator, trust_operator
-from kit.rig.port import PORT_ERRORS, close_port, open_port
 from kit.rig.port import READ_TIMEOUT as _READ_TIMEOUT
+from kit.rig.port import SerialPort, close_port, open_port
 from kit.rig.protocol import DeviceInfo
+from kit.scenario.fields import si_default
 from kit.sensor import Sensor
+
+if TYPE_CHECKING:
+    from kit.rig.session import SessionLog
+
+#: ``operator(action, pose, detail) -> bool``: see :func:`prompt_operator`.
+Operator = Callable[[str, tuple[float, float, float], str], bool]
 
 __all__ = [
     "SerialRig",
@@ -57,19 +59,6 @@ __all__ = [
     "prompt_operator",
     "trust_operator",
 ]
-
-_NAMES = {
-    "H": "home",
-    "M": "move pan/tilt",
-    "S": "ping",
-    "F": "drive",
-    "T": "turn",
-    "P": "place",
-    "N": "session start",
-    "V?": "version query",
-    "C?": "configuration query",
-    "Q?": "state query",
-}
 
 
 class SerialRig:
@@ -85,11 +74,12 @@ class SerialRig:
     sensor : kit.sensor.Sensor, optional
         Converts counts to ranges (:meth:`~kit.sensor.Sensor.range_of`) and
         rejects ranges outside ``[range_min, range_max]``.
-    robot : optional
-        A scenario's ``robot`` section: its ``speed`` and ``turn_time`` bound
-        how long a drive or turn may take; its ``pan_step``/``tilt_step`` are
-        used for the angles when they agree with the device's steps per
-        revolution (so an emulated run repeats a simulated one exactly).
+    robot : kit.scenario.Robot, optional
+        A scenario's ``robot`` (anything else is a TypeError): its ``speed``
+        and ``turn_time`` bound how long a drive or turn may take; its
+        ``pan_step``/``tilt_step`` are used for the angles when they agree
+        with the device's steps per revolution (so an emulated run repeats a
+        simulated one exactly).
     start : (x, y, heading), optional
         Where the robot stands now, m and rad (``kit run --start``).  Without
         it the first :meth:`place` asks the operator to put the robot there.
@@ -115,22 +105,22 @@ class SerialRig:
 
     def __init__(
         self,
-        env,
+        env: simpy.Environment,
         port: str,
         *,
         sensor: Sensor | None = None,
-        robot=None,
+        robot: RobotParams | None = None,
         start: tuple[float, float, float] | None = None,
         room: Room | None = None,
-        session=None,
+        session: SessionLog | None = None,
         timeout: float = 0.5,
         retries: int = 8,
         handshake: float = 5.0,
         baudrate: int = 115200,
-        operator: Callable | None = None,
-        serial_port=None,
-        log=None,
-    ):
+        operator: Operator | None = None,
+        serial_port: SerialPort | None = None,
+        log: EventLog | None = None,
+    ) -> None:
         self.env = env
         self.port = port
         self.sensor = sensor if sensor is not None else Sensor()
@@ -141,38 +131,39 @@ class SerialRig:
         self.room = room
         self.log = log
         self.readings: list[Reading] = []
-        #: sent/resent commands; lines that arrived damaged (``garbled``),
-        #: replies never seen (``lost``), late replies to older commands.
-        self.stats = {"sent": 0, "resent": 0, "garbled": 0, "lost": 0, "stale": 0}
-        self._speed = float(getattr(robot, "speed", 0.2) or 0.2)
-        self._turn_time = float(getattr(robot, "turn_time", 1.0) or 1.0)
+        if robot is not None:
+            robot = robot_of(robot, "SerialRig")
+        speed, turn_time = si_default("robot.speed"), si_default("robot.turn_time")
+        self._speed = float(speed if robot is None else robot.speed)
+        self._turn_time = float(turn_time if robot is None else robot.turn_time)
+        # The scenario's step angles, when there is a scenario (see _angle).
+        self._hints: tuple[float | None, float | None] = (
+            (None, None) if robot is None else (robot.pan_step, robot.tilt_step)
+        )
         self._known = start is not None  # is the pose known?
         x, y, h = start if start is not None else (0.0, 0.0, 0.0)
         self._x, self._y, self._h = float(x), float(y), snap_heading(float(h))
         if self._known:
             self._check_inside((self._x, self._y), "the start (--start)")
-        self._reader = pr.LineReader()
-        self._pending: list[pr.Message] = []
-        self._seq = 0
         self._closed = False
         self._can_place = True
+        self._pan = self._tilt = 0
         self.ser = serial_port if serial_port is not None else open_port(port, baudrate)
+        self.link = Link(self.ser, port, timeout=self.timeout, retries=self.retries)
+        #: The link's counts (:attr:`kit.rig.link.Link.stats`).
+        self.stats = self.link.stats
         try:
             if self.ser.timeout != _READ_TIMEOUT:
                 self.ser.timeout = _READ_TIMEOUT
-            self.device = self._handshake(float(handshake))
+            self.device = self.link.handshake(float(handshake))
+            self.nonce = self.link.nonce
             cfg = self.device.config
             self._pan_step = self._step_angle(cfg["pan_steps_per_rev"])
             self._tilt_step = self._step_angle(cfg["tilt_steps_per_rev"])
-            self._hints = (
-                getattr(robot, "pan_step", None),
-                getattr(robot, "tilt_step", None),
-            )
             self.has_base = bool(cfg["base"])
-            self._pan = self._tilt = 0
             # With switches each axis may turn up to a full revolution.
             spr = (cfg["pan_steps_per_rev"], cfg["tilt_steps_per_rev"])
-            self._command("H", "H,{seq}", self._steps_time(*spr))
+            self.link.command("H", duration=self._steps_time(*spr))
             if self._known:
                 self._tell_place()
             self.homed = self.check_state("after homing")["homed"]
@@ -201,9 +192,9 @@ class SerialRig:
         a = steps * (self._pan_step, self._tilt_step)[axis]
         hint = self._hints[axis]
         if hint:
-            k = round(a / float(hint))
-            if abs(k * float(hint) - a) < 1e-9:
-                return k * float(hint)
+            k = round(a / hint)
+            if abs(k * hint - a) < 1e-9:
+                return k * hint
         return a
 
     def _steps_time(self, *steps: int) -> float:
@@ -211,197 +202,15 @@ class SerialRig:
         rates = (cfg["pan_rate"], cfg["tilt_rate"])
         return max(abs(n) / max(r, 1) for n, r in zip(steps, rates, strict=False))
 
-    def _write(self, line: bytes, what: str) -> None:
-        try:
-            self.ser.write(line)
-            self.ser.flush()
-        except PORT_ERRORS as err:
-            raise KitError(
-                f"{self.port}: the device vanished while sending {what} ({err}); "
-                "check the cable"
-            ) from None
-
-    def _read_message(self, deadline: float, what: str) -> pr.Message | None:
-        """The next intact device message before ``deadline``; None on timeout."""
-        while True:
-            if self._pending:
-                return self._pending.pop(0)
-            now = time.monotonic()
-            if now >= deadline:
-                return None
-            try:  # the port's own timeout (20 ms) bounds each read
-                data = self.ser.read(max(1, self.ser.in_waiting))
-            except (*PORT_ERRORS, TypeError) as err:
-                raise KitError(
-                    f"{self.port}: the device vanished while waiting for the reply "
-                    f"to {what} ({err}); check the cable and the power"
-                ) from None
-            for item in self._reader.feed(data):
-                if isinstance(item, pr.BadLine):
-                    self.stats["garbled"] += 1
-                    continue
-                try:
-                    self._pending.append(pr.parse_message(item))
-                except pr.ProtocolError:  # intact, but no reply (an echo of ours?)
-                    self.stats["stale"] += 1
-
-    def _handshake(self, seconds: float) -> DeviceInfo:
-        """``V?`` until the firmware answers, then ``N`` (the session), ``C?``."""
-        try:
-            self.ser.reset_input_buffer()
-        except (*PORT_ERRORS, AttributeError):
-            pass
-        deadline = time.monotonic() + seconds
-        version = None
-        while version is None:
-            if time.monotonic() >= deadline and self.stats["garbled"]:
-                raise KitError(
-                    f"{self.port}: no intact answer to the version query ($V?) "
-                    f"within {seconds:g} s: the device answers but its lines are "
-                    f"garbled ({self.stats['garbled']} damaged lines): check the "
-                    "baud rate (115200), the cable, and the motors' noise"
-                )
-            if time.monotonic() >= deadline:
-                raise KitError(
-                    f"{self.port}: no answer to the version query ($V?) within "
-                    f"{seconds:g} s: is this the sonar rig, flashed with "
-                    "hardware/firmware/sonar_rig, at 115200 baud?"
-                )
-            self._write(pr.cmd_version(), "the version query")
-            wait = min(deadline, time.monotonic() + 0.25)
-            while (msg := self._read_message(wait, "the version query")) is not None:
-                if msg.kind == "V":
-                    version = msg
-                    break
-        if version.args[1] != pr.PROTOCOL_MAJOR:
-            raise KitError(
-                f"{self.port}: the device speaks protocol {version.args[1]} "
-                f"(firmware {version.args[2]}), the kit speaks "
-                f"{pr.PROTOCOL_MAJOR}: flash hardware/firmware/sonar_rig or update "
-                "the kit"
-            )
-        # The session's nonce: everything the rig sent before it echoes the
-        # nonce (replies from before the port opened) is left behind.  A
-        # session identifier, not a draw of the run: it never reaches a result.
-        self.nonce = 1 + secrets.randbelow(pr.SEQ_MAX)
-        self._seq = self.nonce  # the session's numbers start at its nonce
-        msg = self._command("N", f"N,{{seq}},{self.nonce}", expect=(self.nonce,))
-        if msg.kind == "E":
-            raise KitError(
-                f"{self.port}: the firmware ({version.args[0]} {version.args[2]}) "
-                "does not know the session command N: flash "
-                "hardware/firmware/sonar_rig"
-            )
-        self._pending.clear()
-        version = self._query(pr.cmd_version(), "V", "V?")
-        config = self._query(pr.cmd_config(), "C", "C?")
-        return DeviceInfo(version, config)
-
-    def _query(self, line: bytes, kind: str, name: str) -> pr.Message:
-        garbled = self.stats["garbled"]
-        for attempt in range(self.retries + 1):
-            if attempt:
-                self.stats["resent"] += 1
-                self.stats["lost"] += 1
-            self._write(line, _NAMES[name])
-            deadline = time.monotonic() + self.timeout
-            while (msg := self._read_message(deadline, _NAMES[name])) is not None:
-                if msg.kind == kind:
-                    return msg
-                if msg.kind == "E" and msg.seq == 0 and msg.args[0] == 2:
-                    raise KitError(
-                        f"{self.port}: the firmware does not know {_NAMES[name]} "
-                        f"({line.decode().strip()}): flash hardware/firmware/sonar_rig"
-                    )
-        raise self._silent(name, line, self.stats["garbled"] - garbled)
-
-    def _silent(self, name: str, line: bytes, garbled: int) -> KitError:
-        tries = (
-            f"after {self.retries + 1} tries ({self.timeout:g} s each beyond its "
-            "duration)"
-        )
-        if garbled:
-            return KitError(
-                f"{self.port}: no intact reply to {_NAMES[name]} "
-                f"({line.decode().strip()}) {tries}: the device answers but its "
-                f"lines are garbled ({garbled} damaged lines): check the baud rate "
-                "(115200), the cable, and the motors' noise on the supply"
-            )
-        return KitError(
-            f"{self.port}: no reply to {_NAMES[name]} ({line.decode().strip()}) "
-            f"{tries}: the device stopped answering (nothing came back): check "
-            "the power, the reset, the cable"
-        )
-
-    def _next_seq(self) -> int:
-        self._seq = self._seq % pr.SEQ_MAX + 1
-        return self._seq
-
-    def _command(
-        self, name: str, body: str, duration: float = 0.0, expect=None
-    ) -> pr.Message:
-        """Send one sequenced command; return its final reply (D or R).
-
-        ``body`` has ``{seq}`` where the sequence number goes; ``duration`` is
-        how long the action should take (s); ``expect``, the final reply's
-        values (others are stale).  A lost reply makes the command go again
-        with the same sequence number.
-        """
-        seq = self._next_seq()
-        line = pr.frame(body.format(seq=seq))
-        what = _NAMES[name]
-        final = "R" if name == "S" else "D"
-        acked = name in ("S", "N")
-        garbled = self.stats["garbled"]
-        for attempt in range(self.retries + 1):
-            if attempt:
-                self.stats["resent"] += 1
-            self.stats["sent"] += 1
-            self._write(line, what)
-            wait = self.timeout + (duration if acked else 0.0)
-            deadline = time.monotonic() + wait
-            answered = False
-            while (msg := self._read_message(deadline, what)) is not None:
-                if msg.kind == "E" and msg.seq in (seq, 0):
-                    answered = True
-                    code = msg.args[0]
-                    if code in (pr.Err.BAD_CHECKSUM, pr.Err.TOO_LONG):
-                        break  # our line arrived damaged: send it again
-                    if code == pr.Err.BUSY:
-                        time.sleep(min(self.timeout, 0.05))
-                        break
-                    if code == pr.Err.UNKNOWN_COMMAND and name in ("P", "N"):
-                        return msg
-                    text = pr.ERROR_TEXT.get(code, f"error {code}")
-                    raise KitError(
-                        f"{self.port}: the device refused {what} "
-                        f"({line.decode().strip()}): {text}"
-                    )
-                if msg.seq != seq or msg.kind not in ("A", final):
-                    self.stats["stale"] += 1
-                    continue
-                if msg.kind == "A":
-                    if not acked:
-                        acked = True
-                        deadline = time.monotonic() + duration + self.timeout
-                    continue
-                if expect is not None and msg.args != tuple(expect):
-                    self.stats["stale"] += 1
-                    continue
-                return msg
-            if not answered:
-                self.stats["lost"] += 1
-        raise self._silent(name, line, self.stats["garbled"] - garbled)
-
     # --- the rig's state ---------------------------------------------------
 
-    def check_state(self, when: str) -> dict:
+    def check_state(self, when: str) -> dict[str, int]:
         """Read the rig's state (``Q?``, ``V?``, ``C?``); KitError when it is not
         what the host believes (a reset, a rig moved by hand, another device)."""
-        state = self._query(pr.cmd_state(), "Q", "Q?").args
+        state = self.link.query("Q?").args
         q = dict(zip(pr.STATE_FIELDS, state, strict=True))
-        v = self._query(pr.cmd_version(), "V", "V?")
-        c = self._query(pr.cmd_config(), "C", "C?")
+        v = self.link.query("V?")
+        c = self.link.query("C?")
         d = self.device
         wrong = []
         if q["nonce"] != self.nonce:
@@ -437,7 +246,7 @@ class SerialRig:
             )
         return q
 
-    def _check_inside(self, xy, what: str) -> None:
+    def _check_inside(self, xy: tuple[float, float], what: str) -> None:
         if self.room is not None and not self.room.inside(*xy):
             x0, y0, x1, y1 = self.room.bounds
             raise KitError(
@@ -450,7 +259,7 @@ class SerialRig:
     def pose(self) -> tuple[float, float, float]:
         return (self._x, self._y, self._h)
 
-    def _move_axes(self, pan: int, tilt: int):
+    def _move_axes(self, pan: int, tilt: int) -> Generator[simpy.Event, object, float]:
         t0 = time.monotonic()
         cfg = self.device.config
         if not (cfg["pan_min"] <= pan <= cfg["pan_max"]):
@@ -464,32 +273,32 @@ class SerialRig:
                 f"[{cfg['tilt_min']}, {cfg['tilt_max']}]"
             )
         duration = self._steps_time(pan - self._pan, tilt - self._tilt)
-        msg = self._command("M", f"M,{{seq}},{pan},{tilt}", duration)
+        msg = self.link.command("M", pan, tilt, duration=duration)
         self._pan, self._tilt = msg.args[0], msg.args[1]
         self._event("pan", self._angle(self._pan, 0))
         yield self.env.timeout(ticks(time.monotonic() - t0))
         return abs(duration)
 
-    def pan_to(self, angle: float):
+    def pan_to(self, angle: float) -> Generator[simpy.Event, object, float]:
         """Turn M2 to the step nearest ``angle`` rad."""
         target = int(round(angle / self._pan_step))
         if target == self._pan:
             return 0
         return (yield from self._move_axes(target, self._tilt))
 
-    def tilt_to(self, angle: float):
+    def tilt_to(self, angle: float) -> Generator[simpy.Event, object, float]:
         """Turn M1 to the step nearest ``angle`` rad."""
         target = int(round(angle / self._tilt_step))
         if target == self._tilt:
             return 0
         return (yield from self._move_axes(self._pan, target))
 
-    def ping(self):
+    def ping(self) -> Generator[simpy.Event, object, Reading]:
         """One emission; returns the :class:`~kit.rig.Reading` (logged first)."""
         t0 = time.monotonic()
-        t = self.env.now
+        t = int(self.env.now)  # integer ticks
         period = self.device.config["period_ms"] / 1000.0
-        msg = self._command("S", "S,{seq}", period)
+        msg = self.link.command("S", duration=period)
         counts, pan, tilt = msg.args
         s = self.sensor
         n = counts
@@ -521,7 +330,7 @@ class SerialRig:
         yield self.env.timeout(ticks(time.monotonic() - t0))
         return reading
 
-    def move(self, distance: float):
+    def move(self, distance: float) -> Generator[simpy.Event, object, bool]:
         """Drive ahead ``distance`` m; ``False`` when the base could not go.
 
         Without a base the operator carries the rig, unless the scenario's
@@ -535,7 +344,7 @@ class SerialRig:
         um = int(round(distance * 1e6))
         if self.has_base:
             speed = self.device.config["base_speed"] or self._speed * 1e6
-            msg = self._command("F", f"F,{{seq}},{um}", abs(um) / speed)
+            msg = self.link.command("F", um, duration=abs(um) / speed)
             moved = msg.args[0]
             ok = moved == um
             if not ok and moved:
@@ -556,7 +365,7 @@ class SerialRig:
         yield self.env.timeout(ticks(time.monotonic() - t0))
         return ok
 
-    def turn(self, angle: float):
+    def turn(self, angle: float) -> Generator[simpy.Event, object, bool]:
         """Turn the base in place by ``angle`` rad (counter-clockwise > 0)."""
         t0 = time.monotonic()
         mdeg = int(round(math.degrees(angle) * 1000))
@@ -564,7 +373,7 @@ class SerialRig:
         if self.has_base:
             rate = self.device.config["turn_rate"] or 90000 / self._turn_time
             duration = abs(mdeg) / rate
-            msg = self._command("T", f"T,{{seq}},{mdeg}", duration)
+            msg = self.link.command("T", mdeg, duration=duration)
             if msg.args[0] != mdeg:
                 h = snap_heading(self._h + math.radians(msg.args[0] / 1000))
             self._h = h
@@ -578,7 +387,9 @@ class SerialRig:
         yield self.env.timeout(ticks(time.monotonic() - t0))
         return True
 
-    def place(self, x: float, y: float, heading: float):
+    def place(
+        self, x: float, y: float, heading: float
+    ) -> Generator[simpy.Event, object, None]:
         """Set the robot down at a scan's start, then check the rig's state.
 
         The operator puts the robot there (unless it stands there already, by
@@ -607,17 +418,16 @@ class SerialRig:
             return False
         x, y, h = self.pose()
         mdeg = round(math.degrees(h) * 1000)
-        body = f"P,{{seq}},{round(x * 1e6)},{round(y * 1e6)},{mdeg}"
-        msg = self._command("P", body)
+        msg = self.link.command("P", round(x * 1e6), round(y * 1e6), mdeg)
         if msg.kind == "E":
             self._can_place = False
             return False
         return True
 
-    def _event(self, kind: str, a: float = math.nan, b: float = math.nan, t=None):
+    def _event(
+        self, kind: str, a: float = math.nan, b: float = math.nan, t: int | None = None
+    ) -> None:
         if self.log is not None:
-            from kit.rig.events import EVENT_KINDS
-
             self.log.append(
                 self.env.now if t is None else t, EVENT_KINDS.index(kind), a, b
             )
@@ -631,8 +441,13 @@ class SerialRig:
         if self.session is not None:
             self.session.close()
 
-    def __enter__(self):
+    def __enter__(self) -> SerialRig:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.close()

@@ -165,12 +165,10 @@ def check_reading(rec: dict) -> Reading:
         )
     if r is not None and not _finite(r, 0):
         raise ValueError(f"range must be None or a finite number >= 0, got {_shown(r)}")
-    return Reading(
-        t,
-        *(float(rec[k]) for k in ("x", "y", "heading", "pan", "tilt")),
-        counts,
-        None if r is None else float(r),
+    x, y, heading, pan, tilt = (
+        float(rec[k]) for k in ("x", "y", "heading", "pan", "tilt")
     )
+    return Reading(t, x, y, heading, pan, tilt, counts, None if r is None else float(r))
 
 
 def _shown(value) -> str:

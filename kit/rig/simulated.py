@@ -28,29 +28,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import simpy
 
 from kit.geometry import Walls
-from kit.rig import US, Reading, ticks
-from kit.rig.events import (
-    BLOCKED,
-    BURST,
-    ECHO,
-    EMIT,
-    HALF_PI,
-    MOVE,
-    PAN_STEP,
-    PLACE,
-    SILENCE,
-    TILT_STEP,
-    TURN,
-    EventLog,
-    snap_heading,
-)
-from kit.scenario.fields import si_default
+from kit.rig import US, Reading, RobotParams, robot_of, ticks
+from kit.rig import events as ev
+from kit.rig.events import HALF_PI, EventLog, snap_heading
+from kit.scenario.objects import Robot
 from kit.sensor import Sensor
+
+if TYPE_CHECKING:
+    from kit.world import World
 
 __all__ = ["Stepper", "SimRig", "US"]
 
@@ -70,10 +61,13 @@ class Stepper:
     rate : float, steps/s
     log : EventLog
     kind : int
-        :data:`PAN_STEP` or :data:`TILT_STEP`, for the log.
+        :data:`~kit.rig.events.PAN_STEP` or :data:`~kit.rig.events.TILT_STEP`,
+        for the log.
     """
 
-    def __init__(self, env, step: float, rate: float, log: EventLog, kind: int):
+    def __init__(
+        self, env: simpy.Environment, step: float, rate: float, log: EventLog, kind: int
+    ) -> None:
         if not step > 0 or not rate > 0:
             raise ValueError("a stepper needs step > 0 rad and rate > 0 steps/s")
         self.env = env
@@ -113,8 +107,13 @@ class Stepper:
         return abs(n)
 
 
-def _param(obj, name, default=None):
-    """``obj.name`` or ``obj[name]`` (scenario sections may be either)."""
+def _param(obj: object, name: str, default: object = None) -> Any:
+    """``obj.name`` or ``obj[name]`` (scenario sections may be either).
+
+    Not the rig's: :class:`SimRig` and :class:`~kit.rig.serial.SerialRig` take
+    a :class:`kit.scenario.Robot` only (:func:`kit.rig.robot_of`).  Kept here
+    for :func:`kit.sim.plan_of`, which still imports it from this module.
+    """
     if isinstance(obj, dict):
         return obj.get(name, default)
     return getattr(obj, name, default)
@@ -133,9 +132,11 @@ class SimRig:
     sensor : kit.sensor.Sensor
         Timings (``period``, ``burst``), counter (``counts``, ``range_of``) and
         the accepted range ``[range_min, range_max]``.
-    robot : object or dict
+    robot : kit.scenario.Robot, optional
         ``speed`` m/s, ``turn_time`` s per 90 deg, ``pan_step``/``tilt_step``
-        rad, ``pan_rate``/``tilt_rate`` steps/s (a scenario's ``robot``).
+        rad, ``pan_rate``/``tilt_rate`` steps/s (a scenario's ``robot``;
+        default ``Robot()``, the table's defaults).  Anything else, a dict
+        included, is a TypeError: a misspelt key would silently be a default.
     pose : (x, y, heading)
         Start pose, m and rad.
     rng : numpy.random.Generator, optional
@@ -150,40 +151,28 @@ class SimRig:
     def __init__(
         self,
         env: simpy.Environment,
-        world,
+        world: World,
         sensor: Sensor | None = None,
-        robot=None,
+        robot: RobotParams | None = None,
         *,
         pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
         rng: np.random.Generator | None = None,
         clearance: float = 0.1,
         log: EventLog | None = None,
-    ):
+    ) -> None:
         self.env = env
         self.world = world
         self.sensor = sensor if sensor is not None else Sensor()
-        robot = {} if robot is None else robot
-        self.speed = float(_param(robot, "speed", si_default("robot.speed")))
-        self.turn_time = float(
-            _param(robot, "turn_time", si_default("robot.turn_time"))
-        )
+        robot = Robot() if robot is None else robot_of(robot, "SimRig")
+        self.speed = float(robot.speed)
+        self.turn_time = float(robot.turn_time)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.clearance = float(clearance)
         self.log = log if log is not None else EventLog()
         self.readings: list[Reading] = []
-        self.pan = Stepper(
-            env,
-            _param(robot, "pan_step", si_default("robot.pan_step")),
-            _param(robot, "pan_rate", si_default("robot.pan_rate")),
-            self.log,
-            PAN_STEP,
-        )
+        self.pan = Stepper(env, robot.pan_step, robot.pan_rate, self.log, ev.PAN_STEP)
         self.tilt = Stepper(
-            env,
-            _param(robot, "tilt_step", si_default("robot.tilt_step")),
-            _param(robot, "tilt_rate", si_default("robot.tilt_rate")),
-            self.log,
-            TILT_STEP,
+            env, robot.tilt_step, robot.tilt_rate, self.log, ev.TILT_STEP
         )
         self._x, self._y = float(pose[0]), float(pose[1])
         self._h = snap_heading(float(pose[2]))
@@ -191,14 +180,15 @@ class SimRig:
         self._period = ticks(s.period)
         self._burst_t = ticks(s.burst)
         self._listen = ticks(2.0 * s.range_max / s.c)
-        # The counter's constants (eqs. 1-3), computed once per rig.
+        # The counter (eqs. 1-3) is the sensor's; c is kept for the TOF.
         self._c = float(s.c)
-        self._T = float(s.counter_period)
+        self._quantise = s.quantise
         self._n_max = int(s.counts(s.range_max))
+        self._walls: Walls | None = None
         try:
             self._walls = Walls(world.segments())
-        except (AttributeError, NotImplementedError):
-            self._walls = None
+        except (AttributeError, NotImplementedError):  # a world with no walls
+            pass
         self._tick: simpy.Event = env.event()
         self._clock_proc = env.process(self._clock())
 
@@ -217,9 +207,8 @@ class SimRig:
         """The counter for a true range ``r`` m: ``(N, d, TOF)``.
 
         TOF = 2r/c; N = floor(TOF / T) with T = 2x/c the counter's period
-        (eq. 1); d = c T N / 2 (eqs. 2-3).  The same numbers as
-        :meth:`kit.sensor.Sensor.counts` and :meth:`~kit.sensor.Sensor.range_of`,
-        with the constants computed once.  Achour et al., eqs. (1)-(3).
+        (eq. 1); d = c T N / 2 (eqs. 2-3): N and d are
+        :meth:`kit.sensor.Sensor.quantise`'s.  Achour et al., eqs. (1)-(3).
 
         Examples
         --------
@@ -229,9 +218,8 @@ class SimRig:
         >>> n, round(d, 4), round(tof * 1e3, 3)
         (250, 2.5, 14.568)
         """
-        tof = 2.0 * r / self._c
-        n = int(math.floor(tof / self._T * (1 + 1e-12)))
-        return n, self._c * (n * self._T) / 2.0, tof
+        n, d = self._quantise(r)
+        return n, d, 2.0 * r / self._c
 
     def _emission(self) -> Generator[simpy.Event, object, Reading]:
         """One emission: the burst, then the echo, with the counter's N (eqs. 1-3).
@@ -252,21 +240,21 @@ class SimRig:
         t0 = env.now
         x, y, h = self._x, self._y, self._h
         pan, tilt = self.pan.angle, self.tilt.angle
-        log.append(t0, EMIT, pan, tilt)
+        log.append(t0, ev.EMIT, pan, tilt)
         r = self.world.echo(x, y, h + pan - HALF_PI, tilt, rng=self.rng)
         n = d = None
         if r is not None and s.range_min <= r <= s.range_max:
             n, d, tof = self.counter(r)
             if s.range_min <= d <= s.range_max:
-                end, arrival = ticks(tof), (ECHO, n, d)
+                end, arrival = ticks(tof), (ev.ECHO, n, d)
             else:
                 n = d = None
         if d is None:
-            end, arrival = self._listen, (SILENCE, self._n_max, math.nan)
+            end, arrival = self._listen, (ev.SILENCE, self._n_max, math.nan)
         burst = self._burst_t
         if end > burst:
             yield env.timeout(burst)
-            log.append(env.now, BURST, s.burst)
+            log.append(env.now, ev.BURST, s.burst)
             yield env.timeout(end - burst)
             log.append(env.now, *arrival)
         else:  # an echo from nearer than c * burst / 2 comes back during the burst
@@ -274,8 +262,8 @@ class SimRig:
             log.append(env.now, *arrival)
             if burst > end:
                 yield env.timeout(burst - end)
-            log.append(env.now, BURST, s.burst)
-        reading = Reading(t0, x, y, h, pan, tilt, n, d)
+            log.append(env.now, ev.BURST, s.burst)
+        reading = Reading(int(t0), x, y, h, pan, tilt, n, d)  # t0: integer ticks
         self.readings.append(reading)
         return reading
 
@@ -284,19 +272,19 @@ class SimRig:
     def pose(self) -> tuple[float, float, float]:
         return (self._x, self._y, self._h)
 
-    def pan_to(self, angle: float):
+    def pan_to(self, angle: float) -> Generator[simpy.Event, Any, int]:
         """Turn M2 to ``angle`` rad, one step per event; returns the steps made."""
         if self.pan.steps_to(angle) == 0:
             return 0
         return (yield self.env.process(self.pan.run(angle)))
 
-    def tilt_to(self, angle: float):
+    def tilt_to(self, angle: float) -> Generator[simpy.Event, Any, int]:
         """Turn M1 to ``angle`` rad, one step per event; returns the steps made."""
         if self.tilt.steps_to(angle) == 0:
             return 0
         return (yield self.env.process(self.tilt.run(angle)))
 
-    def ping(self):
+    def ping(self) -> Generator[simpy.Event, object, Reading]:
         """Wait for the ping clock's next tick, emit, wait for the echo.
 
         Returns the :class:`kit.rig.Reading`.
@@ -304,7 +292,7 @@ class SimRig:
         yield self._tick
         return (yield from self._emission())
 
-    def move(self, distance: float):
+    def move(self, distance: float) -> Generator[simpy.Event, object, bool]:
         """Drive straight ahead ``distance`` m at ``speed`` (one event).
 
         Returns ``True`` when the base moved, ``False`` when the move was
@@ -317,24 +305,26 @@ class SimRig:
         if self._walls is not None and not self._walls.clear(
             (x, y), (nx, ny), self.clearance
         ):
-            self.log.append(self.env.now, BLOCKED, distance, h)
+            self.log.append(self.env.now, ev.BLOCKED, distance, h)
             return False
         yield self.env.timeout(ticks(abs(distance) / self.speed))
         self._x, self._y = nx, ny
-        self.log.append(self.env.now, MOVE, distance, h)
+        self.log.append(self.env.now, ev.MOVE, distance, h)
         return True
 
-    def turn(self, angle: float):
+    def turn(self, angle: float) -> Generator[simpy.Event, object, bool]:
         """Turn the base in place by ``angle`` rad (90 deg in ``turn_time``)."""
         yield self.env.timeout(ticks(self.turn_time * abs(angle) / HALF_PI))
         self._h = snap_heading(self._h + angle)
-        self.log.append(self.env.now, TURN, angle, self._h)
+        self.log.append(self.env.now, ev.TURN, angle, self._h)
         return True
 
-    def place(self, x: float, y: float, heading: float):
+    def place(
+        self, x: float, y: float, heading: float
+    ) -> Generator[simpy.Event, object, None]:
         """The operator sets the robot down at ``(x, y, heading)`` (no time)."""
         self._x, self._y, self._h = float(x), float(y), snap_heading(heading)
-        self.log.append(self.env.now, PLACE, self._x, self._y)
+        self.log.append(self.env.now, ev.PLACE, self._x, self._y)
         return
         yield  # a generator, like the other actions
 

@@ -1,0 +1,52 @@
+"""A rig takes its robot as a kit.scenario.Robot only: no silent defaults."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import simpy
+
+from kit.rig import robot_of
+from kit.rig.serial import SerialRig
+from kit.rig.simulated import SimRig
+from kit.scenario import Robot
+
+
+@pytest.mark.parametrize("robot", [{"speed": 0.5}, {"sped": 0.5}, object()])
+def test_simrig_refuses_a_robot_that_is_not_a_robot(robot: object) -> None:
+    # A dict used to be read with .get(): a misspelt key was silently a default.
+    with pytest.raises(TypeError, match=r"SimRig: robot must be a kit\.scenario"):
+        SimRig(simpy.Environment(), world=None, robot=robot)  # type: ignore[arg-type]
+
+
+def test_serialrig_refuses_a_dict_robot_before_opening_the_port() -> None:
+    # SerialRig read the robot with getattr: a dict silently gave 0.2 m/s, 1 s.
+    with pytest.raises(TypeError, match="SerialRig: robot must be"):
+        SerialRig(simpy.Environment(), "loop://", robot={"speed": 0.5})  # type: ignore[arg-type]
+
+
+def test_simrig_takes_every_figure_from_its_robot() -> None:
+    robot = Robot(
+        speed=0.5,
+        turn_time=2.0,
+        pan_step=math.radians(0.9),
+        pan_rate=100.0,
+        tilt_step=math.radians(3.6),
+        tilt_rate=50.0,
+    )
+    rig = SimRig(simpy.Environment(), world=None, robot=robot)
+    assert (rig.speed, rig.turn_time) == (0.5, 2.0)
+    assert (rig.pan.step, rig.pan.dt) == (math.radians(0.9), 10_000)
+    assert (rig.tilt.step, rig.tilt.dt) == (math.radians(3.6), 20_000)
+
+
+def test_no_robot_is_the_tables_robot() -> None:
+    rig = SimRig(simpy.Environment(), world=None)
+    default = Robot()
+    assert (rig.speed, rig.turn_time, rig.pan.step) == (
+        default.speed,
+        default.turn_time,
+        default.pan_step,
+    )
+    assert robot_of(default, "x") is default
