@@ -32,21 +32,62 @@ import select
 import threading
 import time
 import tty
+from collections.abc import Callable
+from types import TracebackType
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
 from kit.rig import protocol as pr
 from kit.rig.events import HALF_PI, snap_heading
+from kit.sensor import Sensor
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from kit.scenario import Scenario
+    from kit.world import World
 
 __all__ = ["RigModel", "Board", "Emulator", "from_scenario", "UNO"]
 
 MODEL = "sonar_rig_emulator"
 FIRMWARE = "1.0.0"
 
+
+class Faults(TypedDict, total=False):
+    """:class:`Board`'s fault options, as :func:`board_of` passes them on."""
+
+    garble: float
+    drop: float
+    delay_ms: float
+    disconnect_after: int | None
+    fault_seed: int
+
+
+class BoardOptions(Faults, total=False):
+    """:func:`board_of`'s options, as :func:`from_scenario` passes them on."""
+
+    seed: int | None
+    time_scale: float
+    base: bool
+    switches: bool
+
+
+class UnoSettings(TypedDict):
+    """The firmware build's settings the emulator keeps (see :data:`UNO`)."""
+
+    steps_per_rev: int
+    rate: int
+    pan: tuple[int, int]
+    tilt: tuple[int, int]
+    base_speed: int
+    turn_rate: int
+
+
 #: The Uno build's settings (``firmware/sonar_rig/config.h``), which the emulator
 #: reports and keeps: half steps per turn, rates (steps/s), travel, base speed
 #: (micrometres/s) and turn rate (millidegrees/s) with a base.
-UNO = {
+UNO: UnoSettings = {
     "steps_per_rev": 4076,
     "rate": 400,
     "pan": (0, 2038),
@@ -85,16 +126,16 @@ class RigModel:
 
     def __init__(
         self,
-        world,
-        sensor,
-        pose,
+        world: World,
+        sensor: Sensor,
+        pose: tuple[float, float, float],
         rng: np.random.Generator,
         *,
         time_scale: float = 1.0,
         base: bool = True,
         switches: bool = True,
         clearance: float = 0.1,
-    ):
+    ) -> None:
         self.world = world
         self.sensor = sensor
         self.rng = rng
@@ -109,7 +150,7 @@ class RigModel:
         # timeouts fit; a scale of 0 answers at once.
         fast = 10_000_000  # "at once"; the C line keeps within 80 characters
 
-        def rate(r):
+        def rate(r: float) -> int:
             return fast if self.scale == 0 else min(fast, int(round(r / self.scale)))
 
         self.config = (
@@ -125,10 +166,11 @@ class RigModel:
             rate(UNO["base_speed"]) if self.base else 0,
             rate(UNO["turn_rate"]) if self.base else 0,
         )
+        self.segments: np.ndarray | None = None
         try:
             self.segments = np.asarray(world.segments(), dtype=float).reshape(-1, 2, 2)
-        except (AttributeError, NotImplementedError):
-            self.segments = None
+        except (AttributeError, NotImplementedError):  # a world with no walls
+            pass
         self.x, self.y = float(pose[0]), float(pose[1])
         self.h = snap_heading(float(pose[2]))
         self.pan = self.tilt = 0
@@ -142,6 +184,7 @@ class RigModel:
         self.pings = 0
 
     def hello(self) -> bytes:
+        """The ``V`` line the board sends first."""
         return pr.reply_version(MODEL, pr.PROTOCOL_MAJOR, FIRMWARE)
 
     def state(self) -> tuple[int, ...]:
@@ -150,16 +193,17 @@ class RigModel:
         x, y = round(self.x * 1e6), round(self.y * 1e6)
         return (self.nonce, self.homed, self.pan, self.tilt, x, y, mdeg)
 
-    def _error(self, now, seq, code):
+    def _error(self, now: float, seq: int, code: pr.Err) -> list[tuple[float, bytes]]:
         return [(now, pr.reply_error(seq, code))]
 
-    def _finish(self, now):
+    def _finish(self, now: float) -> None:
         """Make a finished job's final reply the one repeats get."""
         if self.pending_done is not None and now >= self.pending_done[0]:
             self.last = [self.pending_done[1]]
             self.pending_done = None
 
-    def handle(self, item, now: float) -> list[tuple[float, bytes]]:
+    def handle(self, item: str | pr.BadLine, now: float) -> list[tuple[float, bytes]]:
+        """The replies to one line from the host, as ``(due, line)`` pairs."""
         self._finish(now)
         if isinstance(item, pr.BadLine):
             return self._error(now, 0, item.code)
@@ -167,7 +211,8 @@ class RigModel:
             cmd = pr.parse_command(item)
         except pr.ProtocolError as err:
             return self._error(now, err.seq, err.code)
-        kind, seq, args = cmd.kind, cmd.seq, cmd.args
+        kind, args = cmd.kind, cmd.args
+        seq = 0 if cmd.seq is None else cmd.seq  # None: a query, answered here
         if kind == "V?":
             return [(now, self.hello())]
         if kind == "C?":
@@ -180,7 +225,7 @@ class RigModel:
                 return self._error(now, seq, pr.Err.BUSY)
             if not 1 <= args[0] <= pr.SEQ_MAX:
                 return self._error(now, seq, pr.Err.BAD_ARGUMENT)
-            self._accept(cmd)
+            self._accept(seq, cmd)
             self.nonce = args[0]
             self.last = [pr.reply_done(seq, self.nonce)]
             return [(now, self.last[0])]
@@ -199,7 +244,7 @@ class RigModel:
             cfg[4] <= args[0] <= cfg[5] and cfg[6] <= args[1] <= cfg[7]
         ):
             return self._error(now, seq, pr.Err.BAD_ARGUMENT)
-        self._accept(cmd)
+        self._accept(seq, cmd)
         ack = pr.reply_ack(seq)
         if kind == "H":  # steps back to the switches at step 0
             duration = max(abs(self.pan), abs(self.tilt)) / self.rate
@@ -232,11 +277,13 @@ class RigModel:
         self.h = snap_heading(math.radians((args[2] % 360_000) / 1000.0))
         return self._job(now, 0.0, ack, pr.reply_done(seq, 1))
 
-    def _accept(self, cmd: pr.Message) -> None:
-        self.seq = cmd.seq
+    def _accept(self, seq: int, cmd: pr.Message) -> None:
+        self.seq = seq
         self.accepted = cmd
 
-    def _job(self, now, duration, ack, done_line):
+    def _job(
+        self, now: float, duration: float, ack: bytes, done_line: bytes
+    ) -> list[tuple[float, bytes]]:
         done = now + duration * self.scale
         self.last = [ack]
         self.busy_until = done
@@ -291,14 +338,14 @@ class Board:
 
     def __init__(
         self,
-        make_model,
+        make_model: Callable[[], RigModel],
         *,
         garble: float = 0.0,
         drop: float = 0.0,
         delay_ms: float = 0.0,
         disconnect_after: int | None = None,
         fault_seed: int = 0,
-    ):
+    ) -> None:
         for name, p in (("garble", garble), ("drop", drop)):
             if not 0.0 <= p <= 1.0:
                 raise ValueError(f"--{name} must be a probability in [0, 1], got {p}")
@@ -356,8 +403,8 @@ class Board:
         """Bytes from the host; the replies are queued."""
         for item in self._reader.feed(data):
             if isinstance(item, str) and (self.drop or self.garble):
-                # The line as it came (the empty body too: frame() refuses it).
-                line = f"${item}*{pr.checksum(item):02X}\n".encode("ascii")
+                # The line as it came (the empty body too: it is a line).
+                line = pr.frame(item, check=False)
                 damaged = self._damage(line)
                 if damaged is None:
                     continue
@@ -367,6 +414,7 @@ class Board:
                 self._push(self._t0 + at + self.delay, line)
 
     def next_due(self) -> float | None:
+        """When the next queued reply is due (None: nothing queued)."""
         return min((q[0] for q in self._queue), default=None)
 
     def take(self, now: float) -> tuple[bytes, bool]:
@@ -400,7 +448,7 @@ class Emulator:
     board : Board
     """
 
-    def __init__(self, board: Board):
+    def __init__(self, board: Board) -> None:
         self.board = board
         self.master, slave = os.openpty()
         tty.setraw(slave)
@@ -416,15 +464,18 @@ class Emulator:
         return self.board.model
 
     @property
-    def faults(self) -> dict:
+    def faults(self) -> dict[str, int]:
+        """The board's counts of garbled and dropped lines."""
         return self.board.faults
 
     @property
     def sent(self) -> int:
+        """Replies the board sent, all connections."""
         return self.board.sent
 
     @property
-    def disconnect_after(self):
+    def disconnect_after(self) -> int | None:
+        """The board's pulled-cable fault (replies per connection), if any."""
         return self.board.disconnect_after
 
     def serve(self) -> None:
@@ -486,33 +537,39 @@ class Emulator:
             self._thread.start()
         return self
 
-    def _run_safely(self):
+    def _run_safely(self) -> None:
         try:
             self.serve()
         finally:
             self.disconnect()
 
     def stop(self) -> None:
+        """Stop serving (waits for the thread) and close the port."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=10.0)
         self.disconnect()
 
-    def __enter__(self):
+    def __enter__(self) -> Emulator:
         return self.start()
 
-    def __exit__(self, *exc):
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.stop()
 
 
 def board_of(
-    scenario,
+    scenario: Scenario,
     *,
     seed: int | None = None,
     time_scale: float = 1.0,
     base: bool = True,
     switches: bool = True,
-    **faults,
+    **faults: Unpack[Faults],
 ) -> Board:
     """A :class:`Board` of ``scenario``'s rig (echo seed: the scenario's).
 
@@ -524,7 +581,7 @@ def board_of(
     pose = (float(start.start[0]), float(start.start[1]), float(start.heading))
     echo_seed = int(scenario.seed if seed is None else seed)
 
-    def make_model():
+    def make_model() -> RigModel:
         return RigModel(
             scenario.world,
             scenario.sensor,
@@ -539,7 +596,7 @@ def board_of(
     return Board(make_model, **faults)
 
 
-def from_scenario(scenario, **kw) -> Emulator:
+def from_scenario(scenario: Scenario, **kw: Unpack[BoardOptions]) -> Emulator:
     """An :class:`Emulator` (a pseudo-terminal) of ``scenario``'s rig.
 
     The options are :func:`board_of`'s.

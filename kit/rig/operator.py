@@ -9,8 +9,15 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from kit.errors import KitError
+
+if TYPE_CHECKING:
+    from kit.scenario import Scenario
 
 __all__ = ["Room", "prompt_operator", "trust_operator"]
 
@@ -22,21 +29,30 @@ class Room:
     obstacles ``(m, 2, 2)`` a move may not come within ``clearance`` of.
     """
 
-    def __init__(self, bounds, segments=None, clearance: float = 0.0):
-        self.bounds = tuple(float(b) for b in bounds)
+    def __init__(
+        self,
+        bounds: Sequence[float],
+        segments: np.ndarray | None = None,
+        clearance: float = 0.0,
+    ) -> None:
+        x0, y0, x1, y1 = (float(b) for b in bounds)
+        self.bounds = (x0, y0, x1, y1)
         self.segments = segments
         self.clearance = float(clearance)
 
     @classmethod
-    def of(cls, scenario) -> Room:
+    def of(cls, scenario: Scenario) -> Room:
+        """The room of ``scenario``'s world (clearance: half a cell)."""
         w = scenario.world
         return cls(w.bounds(), w.segments(), 0.5 * float(scenario.grid.cell))
 
     def inside(self, x: float, y: float) -> bool:
+        """Whether ``(x, y)`` m is strictly inside the bounds."""
         x0, y0, x1, y1 = self.bounds
         return x0 < x < x1 and y0 < y < y1
 
-    def can_go(self, p0, p1) -> bool:
+    def can_go(self, p0: tuple[float, float], p1: tuple[float, float]) -> bool:
+        """Whether the robot may go straight from ``p0`` to ``p1`` (m)."""
         from kit.geometry import path_clear
 
         return self.inside(*p1) and path_clear(self.segments, p0, p1, self.clearance)
@@ -72,6 +88,6 @@ def prompt_operator(action: str, pose: tuple[float, float, float], detail: str) 
     return answer.strip().lower() != "b"
 
 
-def trust_operator(action: str, pose, detail: str) -> bool:
+def trust_operator(action: str, pose: tuple[float, float, float], detail: str) -> bool:
     """Take every position as done (positions come from the scenario)."""
     return True

@@ -20,6 +20,7 @@ metres; the host converts them with :meth:`kit.sensor.Sensor.range_of`.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -109,15 +110,20 @@ def checksum(body: str | bytes) -> int:
     return value
 
 
-def frame(body: str, eol: str = "\n") -> bytes:
+def frame(body: str, eol: str = "\n", *, check: bool = True) -> bytes:
     """One protocol line for ``body``: ``$BODY*HH`` plus ``eol``.
+
+    ``check=False`` frames any body as it is (the emulator re-frames what it
+    read, the empty body too, to put its faults on it).
 
     >>> frame("V?")
     b'$V?*69\\n'
+    >>> frame("", check=False)
+    b'$*00\\n'
     """
-    if not body or any(ch in "$*" or not " " <= ch <= "~" for ch in body):
+    if check and (not body or any(ch in "$*" or not " " <= ch <= "~" for ch in body)):
         raise ValueError(f"body must be printable ASCII without '$' or '*': {body!r}")
-    if len(body) + 4 > MAX_LINE:
+    if check and len(body) + 4 > MAX_LINE:
         raise ValueError(f"line longer than {MAX_LINE} characters: {body!r}")
     return f"${body}*{checksum(body):02X}{eol}".encode("ascii")
 
@@ -388,11 +394,11 @@ def reply_version(model: str, major: int, firmware: str) -> bytes:
     return frame(f"V,{model},{major},{firmware}", "\r\n")
 
 
-def reply_config(values) -> bytes:
+def reply_config(values: Iterable[int]) -> bytes:
     return frame("C," + ",".join(str(int(v)) for v in values), "\r\n")
 
 
-def reply_state(values) -> bytes:
+def reply_state(values: Iterable[int]) -> bytes:
     return frame("Q," + ",".join(str(int(v)) for v in values), "\r\n")
 
 
@@ -437,17 +443,17 @@ CONFIG_FIELDS = (
 class DeviceInfo:
     """What the handshake learnt: ``V`` and ``C`` replies, by name."""
 
-    def __init__(self, version: Message, config: Message):
+    def __init__(self, version: Message, config: Message) -> None:
         self.model, self.major, self.firmware = version.args
         self.config = dict(zip(CONFIG_FIELDS, config.args, strict=True))
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> int:
         try:
             return self.__dict__["config"][name]
         except KeyError:
             raise AttributeError(name) from None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, str | int]:
         return {
             "model": self.model,
             "major": self.major,

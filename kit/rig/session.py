@@ -22,13 +22,23 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from kit.errors import KitError
 from kit.rig import Reading
+
+if TYPE_CHECKING:
+    from kit.grid import OccupancyGrid
+    from kit.scenario import Scenario
+
+#: ``warn(message)``: where :func:`read_session` says what it skipped.
+Warn = Callable[[str], None]
+Pose = tuple[float, float, float]
 
 __all__ = ["SessionLog", "read_session", "replay", "Replay", "header_of"]
 
@@ -37,7 +47,7 @@ VERSION = 1
 _READING_FIELDS = ("t", "x", "y", "heading", "pan", "tilt", "counts", "range")
 
 
-def header_of(scenario, **extra) -> dict:
+def header_of(scenario: Scenario, **extra: Any) -> dict[str, Any]:
     """The header record of a session for ``scenario`` (plus ``extra`` fields)."""
     g = scenario.grid
     sensor = {
@@ -74,7 +84,7 @@ class SessionLog:
         The first record (see :func:`header_of`).
     """
 
-    def __init__(self, path, header: dict):
+    def __init__(self, path: str | os.PathLike[str], header: dict[str, Any]) -> None:
         wanted = Path(path)
         try:
             wanted.parent.mkdir(parents=True, exist_ok=True)
@@ -96,12 +106,13 @@ class SessionLog:
         self._f.write(json.dumps(record, allow_nan=True) + "\n")
         self._f.flush()
 
-    def reading(self, reading: Reading, **raw) -> None:
+    def reading(self, reading: Reading, **raw: int | None) -> None:
         """Append one intact reading (``raw``: the wire's fields, e.g. seq, counts)."""
         self._write({"type": "reading", **reading.to_dict(), "raw": raw})
         self.count += 1
 
-    def event(self, kind: str, **fields) -> None:
+    def event(self, kind: str, **fields: Any) -> None:
+        """Append one record of type ``kind`` with ``fields`` (JSON values)."""
         self._write({"type": kind, **fields})
 
     def close(self, reason: str = "done", complete: bool = True) -> None:
@@ -216,7 +227,9 @@ def check_grid(rec: dict, where: str) -> None:
         raise KitError(f"{where}: the header's model is not a mapping of plain values")
 
 
-def read_session(path, warn=None) -> tuple[dict, list[Reading], bool]:
+def read_session(
+    path: str | os.PathLike[str], warn: Warn | None = None
+) -> tuple[dict[str, Any], list[Reading], bool]:
     """Read a session log: ``(header, readings, ended)``.
 
     Only a regular file is read, at most :data:`MAX_SESSION_BYTES`.  Every
@@ -230,7 +243,7 @@ def read_session(path, warn=None) -> tuple[dict, list[Reading], bool]:
 
     if warn is None:
 
-        def warn(message):
+        def warn(message: str) -> None:
             print(f"warning: {message}", file=sys.stderr)
 
     path = Path(path)
@@ -279,7 +292,14 @@ class Replay:
     """What :func:`replay` returns: ``grid``, ``header``, ``readings``,
     ``positions`` (one ``(x, y, heading)`` per position) and ``ended``."""
 
-    def __init__(self, grid, header, readings, positions, ended):
+    def __init__(
+        self,
+        grid: OccupancyGrid,
+        header: dict[str, Any],
+        readings: list[Reading],
+        positions: list[Pose],
+        ended: bool,
+    ) -> None:
         self.grid = grid
         self.header = header
         self.readings = readings
@@ -293,7 +313,7 @@ def _cone_name(pan: float) -> str:
     return min(PAN, key=lambda name: abs(PAN[name] - pan))
 
 
-def fold(grid, readings) -> list[tuple[float, float, float]]:
+def fold(grid: OccupancyGrid, readings: Sequence[Reading]) -> list[Pose]:
     """Integrate ``readings`` into ``grid`` as the controller does; the positions.
 
     Consecutive readings at one pose make a position; at each, the readings of
@@ -326,7 +346,7 @@ def fold(grid, readings) -> list[tuple[float, float, float]]:
     return positions
 
 
-def replay(path, warn=None) -> Replay:
+def replay(path: str | os.PathLike[str], warn: Warn | None = None) -> Replay:
     """Rebuild the map of a session log (complete, or cut short); damaged
     lines are skipped with a warning (:func:`read_session`)."""
     from kit.grid import OccupancyGrid
@@ -346,7 +366,7 @@ def replay(path, warn=None) -> Replay:
     return Replay(grid, header, readings, positions, ended)
 
 
-def trajectory_of(positions, readings) -> np.ndarray:
+def trajectory_of(positions: Sequence[Pose], readings: Sequence[Reading]) -> np.ndarray:
     """A trajectory array (``t_us, x, y, heading, scan``) from replayed positions."""
     rows = []
     i = 0

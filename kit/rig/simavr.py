@@ -31,10 +31,21 @@ import subprocess
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from types import TracebackType
+from typing import IO, TYPE_CHECKING
 
 import numpy as np
 
 from kit.errors import KitError
+
+if TYPE_CHECKING:
+    import os
+
+    from kit.scenario import Scenario
+    from kit.sensor import Sensor
+    from kit.world import World
+
+    PathLike = str | os.PathLike[str]
 
 __all__ = ["SimavrRig", "Ping", "missing", "build", "time_of_flight", "FIRMWARE_DIR"]
 
@@ -67,7 +78,7 @@ def missing() -> str | None:
     return None
 
 
-def build(build_dir=None) -> tuple[Path, Path, Path]:
+def build(build_dir: PathLike | None = None) -> tuple[Path, Path, Path]:
     """``make sim``: the harness and both firmware builds; their paths.
 
     Returns ``(harness, elf_with_base, elf_as_configured)``; raises
@@ -90,7 +101,16 @@ def build(build_dir=None) -> tuple[Path, Path, Path]:
     return out / "sonar_sim", out / "base" / "sonar_rig.elf", out / "sonar_rig.elf"
 
 
-def time_of_flight(world, sensor, rng, x, y, heading, pan, tilt) -> float | None:
+def time_of_flight(
+    world: World,
+    sensor: Sensor,
+    rng: np.random.Generator | None,
+    x: float,
+    y: float,
+    heading: float,
+    pan: float,
+    tilt: float,
+) -> float | None:
     """The time of flight of one ping from the rig's true pose, s (None: no echo).
 
     The beam's bearing is ``heading + pan - pi/2`` (pan pi/2 is straight
@@ -151,15 +171,15 @@ class SimavrRig:
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         seed: int | None = None,
         base: bool = True,
-        build_dir=None,
-        trace=None,
-        elf=None,
-        programs=None,
-    ):
+        build_dir: PathLike | None = None,
+        trace: PathLike | None = None,
+        elf: PathLike | None = None,
+        programs: tuple[Path, Path, Path] | None = None,
+    ) -> None:
         harness, with_base, as_configured = programs or build(build_dir)
         firmware = (
             Path(elf) if elf is not None else with_base if base else as_configured
@@ -172,7 +192,8 @@ class SimavrRig:
         start = scenario.robot.scans[0]
         pose = (float(start.start[0]), float(start.start[1]), float(start.heading))
         self.pings: list[Ping] = []
-        self.log = collections.deque(maxlen=40)  # the harness's last stderr lines
+        #: The harness's last stderr lines.
+        self.log: collections.deque[str] = collections.deque(maxlen=40)
         self.error: BaseException | None = None
         cmd = [str(harness), str(firmware), "--pose", *(f"{v:.9f}" for v in pose)]
         if trace is not None:
@@ -185,7 +206,8 @@ class SimavrRig:
             text=True,
             bufsize=1,
         )
-        first = self.proc.stdout.readline().split()
+        self._stdin, self._stdout, self._stderr = _pipes(self.proc)
+        first = self._stdout.readline().split()
         if len(first) != 2 or first[0] != "port":
             self.proc.kill()
             err = self.proc.communicate(timeout=10)[1]
@@ -200,9 +222,9 @@ class SimavrRig:
 
     def _answer(self) -> None:
         """Answer the harness's pings from the world until it ends."""
-        out = self.proc.stdin
+        out = self._stdin
         try:
-            for line in self.proc.stdout:
+            for line in self._stdout:
                 words = line.split()
                 if len(words) != 7 or words[0] != "ping":
                     continue
@@ -225,7 +247,7 @@ class SimavrRig:
                 pass
 
     def _drain(self) -> None:
-        for line in self.proc.stderr:
+        for line in self._stderr:
             self.log.append(line.rstrip())
 
     @property
@@ -245,15 +267,28 @@ class SimavrRig:
             status = self.proc.wait()
         for t in self._threads:
             t.join(timeout=5)
-        for f in (self.proc.stdin, self.proc.stdout, self.proc.stderr):
+        for f in (self._stdin, self._stdout, self._stderr):
             try:
                 f.close()
             except (OSError, ValueError):
                 pass
         return status
 
-    def __enter__(self):
+    def __enter__(self) -> SimavrRig:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.stop()
+
+
+def _pipes(proc: subprocess.Popen[str]) -> tuple[IO[str], IO[str], IO[str]]:
+    """The stdin, stdout and stderr of a process started with three PIPEs."""
+    stdin, stdout, stderr = proc.stdin, proc.stdout, proc.stderr
+    if stdin is None or stdout is None or stderr is None:
+        raise ValueError("the harness must be started with stdin, stdout, stderr PIPEs")
+    return stdin, stdout, stderr
