@@ -197,3 +197,18 @@ def test_the_examples_in_protocol_md_have_right_checksums():
     assert len(examples) >= 15
     for body, hh in examples:
         assert f"{pr.checksum(body):02X}" == hh, body
+
+
+def test_the_host_builds_every_command_with_the_protocol_module():
+    """kit.rig.link sends what protocol.cmd_* build: one implementation."""
+    import inspect
+
+    from kit.rig import link, serial
+
+    assert set(link.COMMANDS) == set(pr.COMMAND_ARITY)
+    for name, (build, _) in link.COMMANDS.items():
+        assert build.__module__ == "kit.rig.protocol" and build.__name__[:4] == "cmd_"
+        line = build(*range(1, pr.COMMAND_ARITY[name] + 1))
+        assert pr.parse_command(pr.unframe(line.rstrip(b"\n"))).kind == name
+    for module in (link, serial):  # no line framed by hand
+        assert "frame(" not in inspect.getsource(module)

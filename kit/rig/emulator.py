@@ -33,7 +33,6 @@ import threading
 import time
 import tty
 from collections.abc import Callable
-from types import TracebackType
 from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
@@ -553,12 +552,7 @@ class Emulator:
     def __enter__(self) -> Emulator:
         return self.start()
 
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.stop()
 
 
