@@ -403,7 +403,7 @@ class Board:
         for item in self._reader.feed(data):
             if isinstance(item, str) and (self.drop or self.garble):
                 # The line as it came (the empty body too: it is a line).
-                line = pr.frame(item, check=False)
+                line = pr.reframe(item)
                 damaged = self._damage(line)
                 if damaged is None:
                     continue

@@ -110,21 +110,28 @@ def checksum(body: str | bytes) -> int:
     return value
 
 
-def frame(body: str, eol: str = "\n", *, check: bool = True) -> bytes:
+def frame(body: str, eol: str = "\n") -> bytes:
     """One protocol line for ``body``: ``$BODY*HH`` plus ``eol``.
-
-    ``check=False`` frames any body as it is (the emulator re-frames what it
-    read, the empty body too, to put its faults on it).
 
     >>> frame("V?")
     b'$V?*69\\n'
-    >>> frame("", check=False)
+    """
+    if not body or any(ch in "$*" or not " " <= ch <= "~" for ch in body):
+        raise ValueError(f"body must be printable ASCII without '$' or '*': {body!r}")
+    if len(body) + 4 > MAX_LINE:
+        raise ValueError(f"line longer than {MAX_LINE} characters: {body!r}")
+    return reframe(body, eol)
+
+
+def reframe(body: str, eol: str = "\n") -> bytes:
+    """``$BODY*HH`` plus ``eol`` for any ASCII ``body``, unchecked.
+
+    :func:`frame` for a body as a reader gave it, the empty one too (the
+    emulator re-frames what it read to put its faults on it).
+
+    >>> reframe("")
     b'$*00\\n'
     """
-    if check and (not body or any(ch in "$*" or not " " <= ch <= "~" for ch in body)):
-        raise ValueError(f"body must be printable ASCII without '$' or '*': {body!r}")
-    if check and len(body) + 4 > MAX_LINE:
-        raise ValueError(f"line longer than {MAX_LINE} characters: {body!r}")
     return f"${body}*{checksum(body):02X}{eol}".encode("ascii")
 
 
