@@ -1,0 +1,120 @@
+"""What :class:`kit.nets.Backprop` is given: its hyper-parameters and data.
+
+The defaults shared by NN1 and NN2 (the paper's K and lambda, NN1's hidden
+layer before pruning), the keyword parameters as a typed dict, and the checks
+of the hyper-parameters, the patterns X and the desired outputs y, each
+raising ValueError with what was expected.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, TypedDict
+
+import numpy as np
+import numpy.typing as npt
+
+from kit.nets.learning import Floats, Seed, generator
+
+#: K of the learning rate eta = K/I (Achour et al., sec. 5-1: 2).
+K = 2.0
+#: The momentum constant lambda of eq. (10) (the paper: 0.8, for NN1 and NN2).
+LAMBDA = 0.8
+#: Hidden neurones of the paper's NN1 before pruning (sec. 5-1), the default.
+N_HIDDEN = 12
+#: Epochs after which training stops in any case, by default.
+MAX_EPOCHS = 2000
+
+
+class Hyperparameters(TypedDict, total=False):
+    """:class:`kit.nets.Backprop`'s keyword parameters after ``eta_output``.
+
+    For subclasses that change the defaults of the first three and pass the
+    others on (``**params: Unpack[Hyperparameters]``).
+    """
+
+    k: float
+    lam: float
+    e0: float
+    eg0: float
+    max_epochs: int
+    alpha: float
+    w0: float
+    init_range: float
+    warm_start: bool
+    verbose: int
+    random_state: Seed
+
+
+def check_hyperparameters(params: Mapping[str, Any]) -> None:
+    """ValueError unless ``params`` (:meth:`kit.nets.Backprop.get_params`) are valid."""
+
+    def number(
+        name: str,
+        low: float,
+        high: float = np.inf,
+        low_open: bool = False,
+        high_open: bool = False,
+    ) -> None:
+        v = params[name]
+        ok = isinstance(v, int | float | np.number) and not isinstance(v, bool)
+        if ok:
+            v = float(v)
+            ok = (v > low if low_open else v >= low) and (
+                v < high if high_open else v <= high
+            )
+        if not ok:
+            lo = "(" if low_open else "["
+            hi = ")" if high_open or high == np.inf else "]"
+            raise ValueError(f"{name} must be a number in {lo}{low}, {high}{hi}")
+
+    # verbose is an epoch count too: 0.5 would mean "every 0 epochs".
+    for name, least in (("n_hidden", 1), ("max_epochs", 1), ("verbose", 0)):
+        n = params[name]
+        if not (
+            isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= least
+        ):
+            raise ValueError(f"{name} must be an int >= {least}, got {n!r}")
+    for name in ("eta_hidden", "eta_output"):
+        if params[name] is not None:
+            number(name, 0.0, low_open=True)
+    number("k", 0.0, low_open=True)
+    number("lam", 0.0, 1.0, high_open=True)
+    number("e0", 0.0)
+    number("eg0", 0.0)
+    number("alpha", 0.0)
+    number("w0", 0.0, low_open=True)
+    number("init_range", 0.0, low_open=True)
+    generator(params["random_state"])
+
+
+def float_array(X: npt.ArrayLike, shape: str, name: str = "X") -> Floats:
+    """``X`` as a float array, or ValueError naming the ``shape`` expected."""
+    try:
+        return np.asarray(X, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, shape {shape}") from None
+
+
+def desired_outputs(y: npt.ArrayLike, n: int) -> tuple[Floats, npt.NDArray[Any] | None]:
+    """Desired outputs D (n, outputs) of ``y`` and its classes (None: a 0/1 matrix).
+
+    ``y`` is either ``n`` class labels (one output per class, 1 for the
+    pattern's class and 0 for the others) or an (n, outputs) array of 0/1.
+    """
+    y = np.asarray(y)
+    if y.shape[:1] != (n,) or y.ndim not in (1, 2):
+        raise ValueError(
+            f"y must have shape ({n},) (class labels) or ({n}, outputs) "
+            f"(0/1 desired outputs), got {y.shape}"
+        )
+    if y.ndim == 2:
+        if y.dtype.kind not in "biuf" or not np.all((y == 0) | (y == 1)):
+            raise ValueError("a 2-D y must hold desired outputs 0 or 1")
+        return np.ascontiguousarray(y, dtype=float), None
+    if y.dtype.kind == "f" and not np.all(np.isfinite(y)):
+        raise ValueError("y must not contain NaN or infinite labels")
+    classes, index = np.unique(y, return_inverse=True)
+    if len(classes) < 2:
+        raise ValueError(f"y must hold at least 2 classes, got {classes.tolist()}")
+    return np.eye(len(classes))[index.ravel()], classes
