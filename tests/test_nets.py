@@ -1,6 +1,11 @@
-"""Tests of kit.nets: back-propagation, NN1, NN2, pruning, the shipped weights."""
+"""Tests of kit.nets: back-propagation, the estimator, pruning, files, kit train.
+
+NN1 and NN2 themselves: tests/test_nets_nn1.py and tests/test_nets_nn2.py.
+"""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pytest
@@ -262,37 +267,7 @@ def test_load_errors_name_the_file(tmp_path):
         nets.NN1.load(tmp_path / "nn2.npz")
 
 
-# --- Bad input --------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "X, message",
-    [
-        (np.zeros((2, 11)), r"shape \(n, 12\)"),
-        (np.zeros(12), r"shape \(n, 12\)"),
-        (np.full((1, 12), np.nan), "NaN"),
-        (np.full((1, 12), 1.5), r"\[0, 1\]"),
-        ([["a"] * 12], "array of numbers"),
-    ],
-)
-def test_nn1_rejects_bad_input(X, message):
-    with pytest.raises(ValueError, match=message):
-        nets.load_nn1().predict(X)
-
-
-@pytest.mark.parametrize(
-    "v, message",
-    [
-        (np.zeros((3, 2)), r"shape \(n,\) or \(n, 1\)"),
-        (np.zeros((2, 1, 1)), r"shape \(n,\) or \(n, 1\)"),
-        ([0.5, np.nan], "NaN"),
-        ([0.5, 1.01], r"\[-1, 1\]"),
-        ([-1.5], r"\[-1, 1\]"),
-    ],
-)
-def test_nn2_rejects_bad_input(v, message):
-    with pytest.raises(ValueError, match=message):
-        nets.load_nn2().predict(v)
+# --- Bad targets, pruning -----------------------------------------------------------
 
 
 def test_fit_rejects_bad_targets():
@@ -303,74 +278,6 @@ def test_fit_rejects_bad_targets():
         nets.Backprop().fit(X, Y * 2)
     with pytest.raises(ValueError, match=r"y must have shape \(8,\)"):
         nets.Backprop().fit(X, Y[:5, 0])
-
-
-# --- NN1 ---------------------------------------------------------------------------
-
-
-def test_table1_is_the_papers_table():
-    X, Y = nets.table1(3, rng=0)
-    assert X.shape == (24, 12) and Y.shape == (24, 3)
-    # Rows k = 0..7 of Table 1: A = 00001111, L = 00110011, R = 01010101.
-    assert Y[:8, 0].tolist() == [0, 0, 0, 0, 1, 1, 1, 1]
-    assert Y[:8, 1].tolist() == [0, 0, 1, 1, 0, 0, 1, 1]
-    assert Y[:8, 2].tolist() == [0, 1, 0, 1, 0, 1, 0, 1]
-    cells = X.reshape(24, 3, 4)  # Vector 1 (A), 2 (L), 3 (R), 4 cells each
-    np.testing.assert_array_equal(cells.min(axis=2) > 0, Y.astype(bool))
-    np.testing.assert_array_equal(cells.max(axis=2) == 0, ~Y.astype(bool))
-    assert X.max() <= 1.0
-    X50 = nets.table1(50, rng=1, p_low=0.1)[0]
-    assert X50[X50 > 0].min() >= 0.1
-
-
-EXPECTED_DIRECTION = {
-    (0, 0, 0): "ahead",  # scenario 1: nothing anywhere, ahead is favoured
-    (0, 0, 1): "ahead",
-    (0, 1, 0): "ahead",
-    (0, 1, 1): "ahead",
-    (1, 0, 0): "left",  # "turns 90 deg to the left"
-    (1, 0, 1): "left",
-    (1, 1, 0): "right",
-    (1, 1, 1): "back",  # scenario 8: the kit's extension
-}
-
-
-@pytest.mark.parametrize("flags, direction", EXPECTED_DIRECTION.items())
-def test_choose_direction_on_the_8_patterns(flags, direction):
-    assert nets.choose_direction(np.array(flags, dtype=bool)) == direction
-    assert nets.choose_direction(list(flags)) == direction
-
-
-def test_choose_direction_on_a_batch_and_bad_shapes():
-    flags = np.array(list(EXPECTED_DIRECTION), dtype=bool)
-    assert nets.choose_direction(flags) == list(EXPECTED_DIRECTION.values())
-    with pytest.raises(ValueError, match=r"shape \(3,\) or \(n, 3\)"):
-        nets.choose_direction([True, False])
-    with pytest.raises(ValueError, match="booleans"):
-        nets.choose_direction([0.5, 0, 1])
-
-
-def test_nn1_converges_on_table1_with_a_fixed_seed():
-    X, Y = nets.table1(8, rng=0, p_low=0.05)
-    net = nets.NN1(4, eg0=1e-4, max_epochs=2000, random_state=0).fit(X, Y)
-    assert net.stop_reason_ == "E_G < EG0"
-    assert net.loss_curve_[-1] < 1e-4 < net.loss_curve_[0]
-    assert net.score(X, Y) == 1.0
-    X2, Y2 = nets.table1(50, rng=1, p_low=0.1)
-    assert net.score(X2, Y2) > 0.97
-
-
-def test_pruning_keeps_table1_while_removing_hidden_units():
-    net, report = nets.train_nn1(seed=0, n_draws=8, max_epochs=500)
-    assert report.architecture[0] == 12 and report.architecture[2] == 3
-    assert report.architecture[1] < 12 == net.n_hidden  # started with 12
-    assert net.n_weights < 12 * 12 + 12 * 3
-    assert report.accuracy["Table 1 (training set)"] == 1.0
-    X, Y = nets.table1(8, rng=np.random.default_rng(0), p_low=0.05)  # its draws
-    assert net.score(X, Y) == 1.0
-    # Pruned weights stayed at zero through the retraining.
-    assert np.all(net.W_hidden_[~net.mask_hidden_] == 0)
-    assert np.all(net.W_output_[~net.mask_output_] == 0)
 
 
 def test_prune_folds_a_neurone_without_inputs_into_the_biases():
@@ -386,82 +293,6 @@ def test_prune_folds_a_neurone_without_inputs_into_the_biases():
         net.W_output_[:, -1],
         [0.3 + 0.5 * nets.sigmoid(0.7), 0.1 - 2 * nets.sigmoid(0.7)],
     )
-
-
-def test_shipped_nn1_classifies_any_p_in_0_1_to_1_and_all_zero():
-    net = nets.load_nn1()
-    assert net.architecture[0] == 12 and net.architecture[2] == 3
-    assert net.n_hidden_ < 12  # pruned
-    X, Y = nets.table1(2000, rng=12345, p_low=0.1)
-    out = net.predict(X)
-    assert out.dtype == bool and out.shape == (16000, 3)
-    np.testing.assert_array_equal(out, Y.astype(bool))
-    extremes = np.vstack([np.zeros(12), np.full(12, 0.1), np.ones(12)])
-    assert net.predict(extremes).tolist() == [[False] * 3, [True] * 3, [True] * 3]
-    for k, flags in enumerate(EXPECTED_DIRECTION):
-        x = np.repeat(np.array(flags) * 0.1, 4)[None, :]
-        assert net.predict(x)[0].tolist() == [bool(f) for f in flags], k
-        assert nets.choose_direction(net.predict(x)[0]) == EXPECTED_DIRECTION[flags]
-
-
-# --- NN2 -----------------------------------------------------------------------
-
-
-def test_shipped_nn1_on_the_simulators_inputs():
-    """The 8 situations of Table 1 as kit.sim.cone_inputs gives them, any omega."""
-    from kit import sim
-    from kit.grid import OccupancyGrid
-
-    net = nets.load_nn1()
-    for omega in (20.0, 30.0):
-        g = OccupancyGrid(10, 10, 0.2, omega=np.radians(omega))
-        near = sim.cone_inputs(g, 1.0, 1.0, 0.0, 0.4, 0.6)  # an echo at 0.4 m
-        far = sim.cone_inputs(g, 1.0, 1.0, 0.0, 0.8, 0.6)  # beyond the safety
-        assert np.all(near > 0) and np.all(far == 0)
-        k = np.arange(8)
-        Y = np.stack([(k >> 2) & 1, (k >> 1) & 1, k & 1], axis=1).astype(bool)
-        X = np.concatenate([np.where(Y[:, [j]], near, far) for j in range(3)], axis=1)
-        assert net.predict(X).tolist() == Y.tolist()
-
-
-def test_nn2_training_set_covers_the_six_classes():
-    v, c = nets.nn2_training_set(40, rng=3)
-    assert v.shape == (240,) and np.all(c != 0)
-    assert np.bincount(c + 3).tolist() == [40, 40, 40, 0, 40, 40, 40]
-    np.testing.assert_array_equal(c, eq.classify(v))
-    assert not np.all(np.diff(c) >= 0)  # shuffled
-
-
-def test_boundary_patterns():
-    v, c = nets.boundary_patterns()
-    assert v.shape == (39,) and len(np.unique(v)) == 39
-    dist = np.min(np.abs(v[:, None] - np.array(nets.NN2_BOUNDS)), axis=1)
-    assert dist.max() <= 0.05 and np.sum(dist == 0) == 4
-    assert np.all(c != 0)
-    np.testing.assert_array_equal(v, nets.boundary_patterns()[0])  # always the same
-
-
-def test_nn2_converges_with_a_fixed_seed():
-    net, report = nets.train_nn2(seed=3)
-    assert report.stop_reason == "E_G < EG0"
-    assert net.loss_curve_[-1] < nets.NN2_RECIPE["eg0"] < net.loss_curve_[0]
-    assert nets.nn2_agreement(net) >= 0.99
-    assert report.accuracy["values >= 0.02 from a class bound"] >= 0.99
-
-
-def test_shipped_nn2_agrees_with_classify():
-    net = nets.load_nn2()
-    assert net.architecture == (1, 9, 6)
-    assert (net.eta_hidden_, net.eta_output_, net.lam) == (0.22, 0.33, 0.8)
-    assert nets.nn2_agreement(net) >= 0.99
-    v = np.random.default_rng(0).uniform(-1, 1, 20000)
-    far = np.min(np.abs(v[:, None] - np.array(nets.NN2_BOUNDS)), axis=1) >= 0.02
-    assert np.mean(net.predict(v[far]) == eq.classify(v[far])) >= 0.99
-    out = net.predict(np.linspace(-1, 1, 2001)[:, None])  # (n, 1) works too
-    assert out.dtype.kind == "i" and not np.any(out == 0)
-    assert set(out.tolist()) == {-3, -2, -1, 1, 2, 3}
-    vb, cb = nets.boundary_patterns()
-    assert 0.5 < net.score(vb, cb) <= 1.0
 
 
 # --- kit train -----------------------------------------------------------------
@@ -543,3 +374,83 @@ def test_kit_train_meets_the_shipped_nets_bars():
     assert nets.nn1_check(nn1) >= 0.97 and nets.nn1_check(nets.load_nn1()) >= 0.97
     nn2, _ = nets.train_nn2(seed=0)
     assert nets.nn2_agreement(nn2) >= 0.99
+
+
+# --- Hyper-parameters, warm starts, damaged files ---------------------------------
+
+
+def test_verbose_must_be_a_whole_number_of_epochs():
+    # verbose=0.5 passed the checks and then divided by int(0.5) == 0.
+    X, Y = nets.table1(1, rng=0)
+    for bad in (0.5, 2.5, -1, True):
+        with pytest.raises(ValueError, match="verbose must be an int >= 0"):
+            nets.NN1(2, max_epochs=1, verbose=bad).fit(X, Y)
+
+
+def test_warm_start_keeps_the_kind_of_targets():
+    # Labels then a 0/1 matrix of as many columns: the classes of the first
+    # fit stayed and predict answered labels for a net trained on flags.
+    X = np.array([[0.0], [1.0], [0.2], [0.8]])
+    labels = np.array([0, 1, 0, 1])
+    net = nets.Backprop(2, max_epochs=2).fit(X, labels)
+    with pytest.raises(ValueError, match="the fitted classes"):
+        net.set_params(warm_start=True).fit(X, np.eye(2)[labels])
+    flags = nets.Backprop(2, max_epochs=2).fit(X, np.eye(2)[labels])
+    with pytest.raises(ValueError, match="0/1 desired outputs"):
+        flags.set_params(warm_start=True).fit(X, labels)
+
+
+def _resave(src, dst, drop=(), **change):
+    """``src``'s arrays and meta with ``drop`` left out and ``change`` set."""
+    with np.load(src) as z:
+        arrays = {k: z[k] for k in z.files if k not in drop and k != "meta"}
+        meta = json.loads(str(z["meta"]))
+    meta.update(change.pop("meta", {}))
+    arrays.update(change)
+    np.savez(dst, meta=np.array(json.dumps(meta)), **arrays)
+    return dst
+
+
+@pytest.mark.parametrize(
+    "drop, change, message",
+    [
+        (("loss_curve",), {}, "missing 'loss_curve'"),
+        (("W_output",), {}, "missing 'W_output'"),
+        (("mask_output",), {}, "one pruning mask"),
+        ((), {"mask_hidden": np.ones((1, 13), bool)}, "masks do not fit"),
+        ((), {"meta": {"class": ["NN1"]}}, r"holds a \['NN1'\]"),
+        ((), {"meta": {"n_iter": None}}, "not a saved kit network"),
+        ((), {"W_output": np.zeros((3, 2))}, "do not fit together"),
+    ],
+)
+def test_load_rejects_damaged_files_naming_them(tmp_path, drop, change, message):
+    # Each of these raised a bare KeyError or TypeError, or loaded a network
+    # that failed later (one mask without the other).
+    X, Y = nets.table1(1, rng=0)
+    net = nets.NN1(4, alpha=0.01, max_epochs=3).fit(X, Y).prune(0.05)
+    src = net.save(tmp_path / "good.npz")
+    bad = _resave(src, tmp_path / "bad.npz", drop, **change)
+    with pytest.raises(KitError, match=f"bad.npz: .*{message}"):
+        nets.load(bad)
+
+
+def test_load_rejects_classes_that_do_not_fit_the_outputs(tmp_path):
+    v, c = nets.nn2_training_set(2, rng=0)
+    src = nets.NN2(max_epochs=1).fit(v, c).save(tmp_path / "good.npz")
+    bad = _resave(src, tmp_path / "bad.npz", classes=np.arange(4))
+    with pytest.raises(KitError, match="4 classes for 6 outputs"):
+        nets.load(bad)
+    meta = _resave(src, tmp_path / "list.npz")
+    np.savez(meta, meta=np.array("[1, 2]"), W_hidden=np.zeros((1, 2)))
+    with pytest.raises(KitError, match="list.npz: not a saved kit network"):
+        nets.load(meta)
+
+
+def test_nn2_params_and_repr_show_its_own_defaults():
+    # NN2 sets three defaults of its own (the paper's) and passes the rest on:
+    # get_params and repr report them, and kit.nets still has its old alias.
+    assert nets.NN2().get_params()["n_hidden"] == 9
+    assert repr(nets.NN2()) == "NN2()"
+    assert repr(nets.NN2(eta_hidden=None, lam=0.5)) == "NN2(eta_hidden=None, lam=0.5)"
+    assert repr(nets.NN1(4)) == "NN1(n_hidden=4)"
+    assert nets.classify is eq.classify
