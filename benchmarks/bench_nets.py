@@ -23,14 +23,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPClassifier
 
-from kit import equations as eq
 from kit import nets
-
-
-def agreement(predict, margin=0.02):
-    v = np.linspace(-1.0, 1.0, 20001)
-    v = v[np.min(np.abs(v[:, None] - np.array(nets.NN2_BOUNDS)), axis=1) >= margin]
-    return float(np.mean(predict(v[:, None]) == eq.classify(v)))
 
 
 def best_of(f, repeat, number):
@@ -82,23 +75,16 @@ def main():
         t_sk = time.perf_counter() - t
 
     rows = [
-        ("kit.nets.NN2", t_kit, kit.n_iter_, kit.stop_reason_, kit.predict, kit),
-        (
-            "sklearn MLPClassifier",
-            t_sk,
-            sk.n_iter_,
-            f"max_iter ({epochs}) reached",
-            sk.predict,
-            sk,
-        ),
+        ("kit.nets.NN2", t_kit, kit.n_iter_, kit.stop_reason_, kit),
+        ("sklearn MLPClassifier", t_sk, sk.n_iter_, f"max_iter ({epochs}) reached", sk),
     ]
     print(f"{'':22s} {'seconds':>8s} {'epochs':>6s} {'ms/epoch':>8s}  "
           "agree>=0.02  boundary39  stop")  # fmt: skip
-    for name, secs, n, stop, predict, _ in rows:
+    for name, secs, n, stop, net in rows:
         print(
             f"{name:22s} {secs:8.2f} {n:6d} {1e3 * secs / n:8.2f}  "
-            f"{100 * agreement(predict):9.2f} %  "
-            f"{100 * np.mean(predict(vb[:, None]) == cb):7.1f} %  {stop}"
+            f"{100 * nets.nn2_agreement(net):9.2f} %  "
+            f"{100 * np.mean(net.predict(vb[:, None]) == cb):7.1f} %  {stop}"
         )
     print(f"ratio sklearn / kit, seconds for the same epochs: {t_sk / t_kit:.1f}x")
 

@@ -318,11 +318,12 @@ def train_nn1(
         verbose=verbose,
         random_state=rng,
     )
+    check = _check_patterns(CHECK_DRAWS, CHECK_SEED)  # those of nn1_check
     stages = []
     net.fit(X, Y)
     stages.append(
         f"penalised training 12-{net.n_hidden_}-3: {net.n_iter_} epochs, "
-        f"{net.stop_reason_}, check {100 * nn1_check(net):.2f} %"
+        f"{net.stop_reason_}, check {100 * net.score(*check):.2f} %"
     )
     before = net.n_weights
     net.prune(r["threshold"])
@@ -335,19 +336,14 @@ def train_nn1(
         f"retrained: {net.n_iter_} epochs, eta_H {net.eta_hidden_:.3f}, "
         f"eta_O {net.eta_output_:.3f}"
     )
-    n_check = len(_check_patterns(CHECK_DRAWS, CHECK_SEED)[1])
-    report = TrainingReport(
-        name="NN1",
-        seed=seed,
-        architecture=net.architecture,
-        n_weights=net.n_weights,
-        epochs=len(net.loss_curve_),
-        stop_reason=net.stop_reason_,
-        seconds=time.perf_counter() - start,
+    report = TrainingReport.of(
+        net,
+        seed,
+        start,
         accuracy={
             "Table 1 (training set)": net.score(X, Y),
             f"P in [{CHECK_P_LOW}, 1], half-seen arcs and all-zero "
-            f"({n_check} patterns)": nn1_check(net),
+            f"({len(check[1])} patterns)": net.score(*check),
         },
         stages=stages,
     )

@@ -211,14 +211,10 @@ def train_nn2(
     )
     net.fit(v, c)
     vb, cb = boundary_patterns()
-    report = TrainingReport(
-        name="NN2",
-        seed=seed,
-        architecture=net.architecture,
-        n_weights=net.n_weights,
-        epochs=net.n_iter_,
-        stop_reason=net.stop_reason_,
-        seconds=time.perf_counter() - start,
+    report = TrainingReport.of(
+        net,
+        seed,
+        start,
         accuracy={
             "training set": net.score(v, c),
             f"values >= {MARGIN} from a class bound": nn2_agreement(net),

@@ -12,6 +12,7 @@ load them through :func:`load_shipped`.
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
@@ -165,6 +166,32 @@ class TrainingReport:
     seconds: float
     accuracy: dict[str, float] = field(default_factory=dict)
     stages: list[str] = field(default_factory=list)
+
+    @classmethod
+    def of(
+        cls,
+        net: Backprop,
+        seed: int,
+        started: float,
+        accuracy: dict[str, float],
+        stages: list[str] | None = None,
+    ) -> TrainingReport:
+        """The report on ``net``, trained from ``seed`` since ``started``.
+
+        ``started`` is a :func:`time.perf_counter` reading; the epochs are
+        those of ``net.loss_curve_`` (every stage's).
+        """
+        return cls(
+            name=type(net).__name__,
+            seed=seed,
+            architecture=net.architecture,
+            n_weights=net.n_weights,
+            epochs=len(net.loss_curve_),
+            stop_reason=net.stop_reason_,
+            seconds=time.perf_counter() - started,
+            accuracy=accuracy,
+            stages=[] if stages is None else stages,
+        )
 
     def lines(self) -> list[str]:
         """The report as printable lines."""
