@@ -20,13 +20,13 @@ them in plain NumPy on :mod:`kit.equations`:
   :func:`boundary_patterns` (:mod:`kit.nets.nn2`);
 * :func:`load_nn1`, :func:`load_nn2`: the trained networks shipped in
   ``kit/data/`` (made by ``kit train nn1`` and ``kit train nn2``), and
-  :func:`load` for any saved one (:mod:`kit.nets.weights`).
+  :func:`load` for any saved one (the format: :mod:`kit.nets.weights`).
 """
 
 from __future__ import annotations
 
 from kit.equations import classify  # kit.nets.classify: an old alias, kept
-from kit.nets.backprop import Backprop
+from kit.nets.backprop import Backprop, load
 from kit.nets.learning import sigmoid, weight_elimination
 from kit.nets.nn1 import (
     DIRECTIONS,
@@ -51,7 +51,7 @@ from kit.nets.nn2 import (
     nn2_training_set,
     train_nn2,
 )
-from kit.nets.weights import TrainingReport, load
+from kit.nets.weights import TrainingReport
 
 __all__ = [
     "Backprop",

@@ -8,16 +8,15 @@ training loop, the packed predictions, pruning) is in
 
 from __future__ import annotations
 
-import inspect
 from os import PathLike
 from pathlib import Path
-from typing import Any, Self
+from typing import Any, Self, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from kit import equations as eq
-from kit.nets import weights
+from kit.errors import KitError
 from kit.nets.learning import (
     Bools,
     Floats,
@@ -35,15 +34,16 @@ from kit.nets.params import (
     LAMBDA,
     MAX_EPOCHS,
     N_HIDDEN,
+    Estimator,
     K,
     check_hyperparameters,
     desired_outputs,
     float_array,
 )
+from kit.nets.weights import Saved
 
 
-@weights.register
-class Backprop:
+class Backprop(Estimator):
     """A one-hidden-layer network of logistic units trained by back-propagation.
 
     Stochastic (pattern-by-pattern) training, the patterns in a new random
@@ -177,50 +177,6 @@ class Backprop:
         self.warm_start = warm_start
         self.verbose = verbose
         self.random_state = random_state
-
-    # -- scikit-learn contract ------------------------------------------------
-
-    @staticmethod
-    def _param_names() -> list[str]:
-        # Every subclass takes Backprop's parameters (some with other defaults).
-        sig = inspect.signature(Backprop.__init__)
-        return sorted(p for p in sig.parameters if p != "self")
-
-    @classmethod
-    def _defaults(cls) -> dict[str, Any]:
-        """Each parameter's default, a subclass's own where it sets one."""
-        out: dict[str, Any] = {}
-        for c in reversed(cls.__mro__):
-            if issubclass(c, Backprop) and "__init__" in vars(c):
-                for p in inspect.signature(c.__init__).parameters.values():
-                    if p.default is not p.empty:
-                        out[p.name] = p.default
-        return out
-
-    def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """The hyper-parameters, as given to ``__init__`` (scikit-learn contract)."""
-        return {name: getattr(self, name) for name in self._param_names()}
-
-    def set_params(self, **params: Any) -> Self:
-        """Set hyper-parameters by name; returns self (scikit-learn contract)."""
-        valid = self._param_names()
-        for name, value in params.items():
-            if name not in valid:
-                raise ValueError(
-                    f"{type(self).__name__} has no parameter {name!r}; "
-                    f"expected one of {', '.join(valid)}"
-                )
-            setattr(self, name, value)
-        return self
-
-    def __repr__(self) -> str:
-        default = self._defaults()
-        args = [
-            f"{k}={v!r}"
-            for k, v in self.get_params().items()
-            if not (isinstance(v, int | float | bool | None) and v == default[k])
-        ]
-        return f"{type(self).__name__}({', '.join(args)})"
 
     # -- validation ---------------------------------------------------------------
 
@@ -495,11 +451,71 @@ class Backprop:
 
     def save(self, path: str | PathLike[str]) -> Path:
         """Save hyper-parameters and learned state to an ``.npz`` file."""
-        return weights.save(self, path)
+        self._check_fitted()
+        params = {
+            k: v
+            for k, v in self.get_params().items()
+            if not isinstance(v, np.random.Generator)
+        }
+        return Saved(
+            kind=type(self).__name__,
+            params=params,
+            W_hidden=self.W_hidden_,
+            W_output=self.W_output_,
+            loss_curve=self.loss_curve_,
+            masks=self._masks(),
+            classes=self.classes_,
+            n_iter=int(getattr(self, "n_iter_", 0)),
+            stop_reason=getattr(self, "stop_reason_", ""),
+            n_updates=int(getattr(self, "n_updates_", 0)),
+        ).write(path)
 
     @classmethod
     def load(cls, path: str | PathLike[str]) -> Self:
         """A network saved by :meth:`save` (of this class or a subclass of it)."""
-        net = weights.load(path, cls)
+        net = load(path, cls)
         assert isinstance(net, cls)  # load checked the class
         return net
+
+
+#: The classes a file may hold, by name (:func:`register` adds them).
+KINDS: dict[str, type[Backprop]] = {}
+
+N = TypeVar("N", bound=Backprop)
+
+
+def register(kind: type[N]) -> type[N]:
+    """Class decorator: files may hold networks of class ``kind``."""
+    KINDS[kind.__name__] = kind
+    return kind
+
+
+register(Backprop)
+
+
+def load(path: str | PathLike[str], expected: type[Backprop] | None = None) -> Backprop:
+    """Load a network saved by :meth:`Backprop.save`.
+
+    Raises :class:`kit.errors.KitError` naming the file when it is missing or
+    is not a saved network (of class ``expected`` if given).
+    """
+    saved = Saved.read(path)
+    kind = KINDS.get(saved.kind)
+    if kind is None or (expected is not None and not issubclass(kind, expected)):
+        want = expected.__name__ if expected else "a kit network"
+        raise KitError(f"{path}: holds a {saved.kind!r}, expected {want}")
+    try:
+        net = kind(**saved.params)
+    except TypeError as err:
+        raise KitError(f"{path}: bad hyper-parameters ({err})") from None
+    net.W_hidden_, net.W_output_ = saved.W_hidden, saved.W_output
+    net.mask_hidden_, net.mask_output_ = saved.masks or (None, None)
+    net.classes_ = saved.classes
+    net.loss_curve_ = saved.loss_curve
+    net.n_features_in_ = saved.W_hidden.shape[1] - 1
+    net.n_hidden_ = saved.W_hidden.shape[0]
+    net.n_outputs_ = saved.W_output.shape[0]
+    net.n_iter_, net.stop_reason_ = saved.n_iter, saved.stop_reason
+    net.n_updates_ = saved.n_updates
+    net._set_rates()
+    return net

@@ -15,10 +15,10 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from kit.nets.backprop import Backprop
+from kit.nets.backprop import Backprop, register
 from kit.nets.learning import Bools, Floats, Seed, generator
 from kit.nets.params import MAX_EPOCHS, N_HIDDEN, float_array
-from kit.nets.weights import TrainingReport, register, shipped
+from kit.nets.weights import TrainingReport, shipped
 
 #: NN1's outputs, in the order of Table 1.
 DIRECTIONS = ("ahead", "left", "right")
@@ -351,7 +351,7 @@ def train_nn1(
     return net, report
 
 
-_load_nn1 = shipped("nn1", NN1)
+_load_nn1 = shipped("nn1", NN1.load)
 
 
 def load_nn1() -> NN1:

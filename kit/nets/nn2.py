@@ -16,10 +16,10 @@ import numpy as np
 import numpy.typing as npt
 
 from kit import equations as eq
-from kit.nets.backprop import Backprop
+from kit.nets.backprop import Backprop, register
 from kit.nets.learning import Floats, Seed, generator
 from kit.nets.params import Hyperparameters, float_array
-from kit.nets.weights import TrainingReport, register, shipped
+from kit.nets.weights import TrainingReport, shipped
 
 #: NN2's classes, those of :func:`kit.equations.classify` except 0 (unknown).
 NN2_CLASSES = (-3, -2, -1, 1, 2, 3)
@@ -225,7 +225,7 @@ def train_nn2(
     return net, report
 
 
-_load_nn2 = shipped("nn2", NN2)
+_load_nn2 = shipped("nn2", NN2.load)
 
 
 def load_nn2() -> NN2:

@@ -1,15 +1,17 @@
 """What :class:`kit.nets.Backprop` is given: its hyper-parameters and data.
 
 The defaults shared by NN1 and NN2 (the paper's K and lambda, NN1's hidden
-layer before pruning), the keyword parameters as a typed dict, and the checks
+layer before pruning), the keyword parameters as a typed dict, the
+scikit-learn contract on them (:class:`Estimator`), and the checks
 of the hyper-parameters, the patterns X and the desired outputs y, each
 raising ValueError with what was expected.
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
-from typing import Any, TypedDict
+from typing import Any, Self, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -44,6 +46,53 @@ class Hyperparameters(TypedDict, total=False):
     warm_start: bool
     verbose: int
     random_state: Seed
+
+
+class Estimator:
+    """The scikit-learn contract on the hyper-parameters of ``__init__``.
+
+    ``get_params``, ``set_params`` and a ``repr`` that names the parameters
+    set to other than their defaults.  A subclass's ``__init__`` may set
+    other defaults for some parameters and pass the others on
+    (``**params``): the parameters are those named by the ``__init__`` of
+    every class of the MRO, each default the most derived one.
+    """
+
+    @classmethod
+    def _signature(cls) -> dict[str, Any]:
+        """Each parameter's default (``inspect.Parameter.empty`` if none)."""
+        out: dict[str, Any] = {}
+        for c in reversed(cls.__mro__):
+            if issubclass(c, Estimator) and "__init__" in vars(c):
+                for p in inspect.signature(c.__init__).parameters.values():
+                    if p.name != "self" and p.kind != p.VAR_KEYWORD:
+                        out[p.name] = p.default
+        return out
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The hyper-parameters, as given to ``__init__`` (scikit-learn contract)."""
+        return {name: getattr(self, name) for name in sorted(self._signature())}
+
+    def set_params(self, **params: Any) -> Self:
+        """Set hyper-parameters by name; returns self (scikit-learn contract)."""
+        valid = sorted(self._signature())
+        for name, value in params.items():
+            if name not in valid:
+                raise ValueError(
+                    f"{type(self).__name__} has no parameter {name!r}; "
+                    f"expected one of {', '.join(valid)}"
+                )
+            setattr(self, name, value)
+        return self
+
+    def __repr__(self) -> str:
+        default = self._signature()
+        args = [
+            f"{k}={v!r}"
+            for k, v in self.get_params().items()
+            if not (isinstance(v, int | float | bool | None) and v == default[k])
+        ]
+        return f"{type(self).__name__}({', '.join(args)})"
 
 
 def check_hyperparameters(params: Mapping[str, Any]) -> None:
