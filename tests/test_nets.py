@@ -454,3 +454,13 @@ def test_nn2_params_and_repr_show_its_own_defaults():
     assert repr(nets.NN2(eta_hidden=None, lam=0.5)) == "NN2(eta_hidden=None, lam=0.5)"
     assert repr(nets.NN1(4)) == "NN1(n_hidden=4)"
     assert nets.classify is eq.classify
+
+
+def test_a_misspelt_recipe_setting_is_an_error_not_ignored():
+    # train_nn2(max_epoch=5) used to train the full 3000-epoch recipe.
+    with pytest.raises(ValueError, match="no recipe setting 'max_epoch'"):
+        nets.train_nn2(max_epoch=5)
+    with pytest.raises(ValueError, match="no recipe setting 'hidden'"):
+        nets.train_nn1(hidden=4)
+    net, report = nets.train_nn2(max_epochs=2)
+    assert report.epochs == 2 == net.n_iter_

@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from kit.nets.backprop import Backprop, register
 from kit.nets.learning import Bools, Floats, Seed, generator
-from kit.nets.params import MAX_EPOCHS, N_HIDDEN, float_array
+from kit.nets.params import MAX_EPOCHS, N_HIDDEN, float_array, with_overrides
 from kit.nets.weights import TrainingReport, shipped
 
 #: NN1's outputs, in the order of Table 1.
@@ -285,7 +285,8 @@ def train_nn1(
     3. Retrain without the penalty (``warm_start``), eta = K/I for the
        remaining sizes.
 
-    ``recipe`` overrides entries of :data:`NN1_RECIPE`.
+    ``recipe`` overrides entries of :data:`NN1_RECIPE` (ValueError for a name
+    it lacks).
 
     What it reaches (seed 0, the shipped NN1): 12-3-3 with 31 weights, one
     hidden neurone per direction (eta_O = 2/3), 100 % on its training set
@@ -302,7 +303,7 @@ def train_nn1(
     net : NN1
     report : TrainingReport
     """
-    r = {**NN1_RECIPE, **recipe}
+    r = with_overrides(NN1_RECIPE, recipe)
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     X, Y = table1(r["n_draws"], rng, p_low=r["p_low"])

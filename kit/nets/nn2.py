@@ -18,7 +18,7 @@ import numpy.typing as npt
 from kit import equations as eq
 from kit.nets.backprop import Backprop, register
 from kit.nets.learning import Floats, Seed, generator
-from kit.nets.params import Hyperparameters, float_array
+from kit.nets.params import Hyperparameters, float_array, with_overrides
 from kit.nets.weights import TrainingReport, shipped
 
 #: NN2's classes, those of :func:`kit.equations.classify` except 0 (unknown).
@@ -195,14 +195,15 @@ def train_nn2(
 ) -> tuple[NN2, TrainingReport]:
     """Train NN2 (1-9-6, eta_H 0.22, eta_O 0.33, lambda 0.8) on its six classes.
 
-    ``recipe`` overrides entries of :data:`NN2_RECIPE`.
+    ``recipe`` overrides entries of :data:`NN2_RECIPE` (ValueError for a name
+    it lacks).
 
     Returns
     -------
     net : NN2
     report : TrainingReport
     """
-    r = {**NN2_RECIPE, **recipe}
+    r = with_overrides(NN2_RECIPE, recipe)
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     v, c = nn2_training_set(r["n_per_class"], rng)

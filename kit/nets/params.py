@@ -167,3 +167,19 @@ def desired_outputs(y: npt.ArrayLike, n: int) -> tuple[Floats, npt.NDArray[Any] 
     if len(classes) < 2:
         raise ValueError(f"y must hold at least 2 classes, got {classes.tolist()}")
     return np.eye(len(classes))[index.ravel()], classes
+
+
+def with_overrides(
+    recipe: Mapping[str, Any], overrides: Mapping[str, Any]
+) -> dict[str, Any]:
+    """``recipe`` with some entries replaced; ValueError for a name it lacks.
+
+    A misspelt setting (``max_epoch=5``) would otherwise be ignored quietly.
+    """
+    unknown = sorted(set(overrides) - set(recipe))
+    if unknown:
+        raise ValueError(
+            f"no recipe setting {', '.join(map(repr, unknown))}; "
+            f"expected some of {', '.join(recipe)}"
+        )
+    return {**recipe, **overrides}
