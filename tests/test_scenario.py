@@ -971,3 +971,25 @@ def test_every_shipped_scenario_makes_the_same_map_bit_for_bit(stem):
     for a in (r.grid.p, r.grid.state, r.classes, r.truth):
         h.update(np.ascontiguousarray(a).tobytes())
     assert h.hexdigest() == SHIPPED_MAPS[stem]
+
+
+def test_one_setter_of_a_dotted_path_for_overrides_and_sweeps():
+    from kit.scenario.values import set_path
+    from kit.sweep import paths
+
+    assert paths.apply is set_path
+    data = {"robot": {"scans": [{"start": [4, 4]}, {"start": [6, 6]}]}}
+    out = ks.apply_overrides(data, {"robot.scans[1].heading": 90})
+    assert out["robot"]["scans"][1] == {"start": [6, 6], "heading": 90}
+    assert "heading" not in data["robot"]["scans"][1]  # data is left as it was
+    for overrides, phrase in [
+        ({"robot.scans[2].heading": 90}, "robot.scans has no item [2]"),
+        ({"robot.scans[0].heading": "north"}, "must be a number"),
+    ]:
+        with pytest.raises(KitError, match=re.escape(phrase)):
+            ks.apply_overrides(data, overrides)
+    with pytest.raises(KitError, match="model is not a mapping, cannot set 'omega'"):
+        ks.apply_overrides({"model": 5}, {"model.omega": 25})
+    value = [[1, 1], [2, 1], [2, 2]]
+    out = ks.apply_overrides({}, {"room.boundary": value})
+    assert out == {"room": {"boundary": value}} and out["room"]["boundary"] is not value

@@ -21,7 +21,10 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import re
 import reprlib
+from collections.abc import Mapping
+from typing import Any
 
 from kit.errors import KitError
 from kit.scenario.fields import FIELD, MAX_MAGNITUDE, MAX_TEXT, Field, bounds
@@ -34,7 +37,14 @@ __all__ = [
     "text",
     "check_override",
     "apply_overrides",
+    "set_path",
+    "steps_of",
+    "Plain",
 ]
+
+#: A value of parsed YAML (None, bool, int, float, str, list, dict) or of a
+#: dotted override: what :func:`check` narrows to the kind of its field.
+Plain = Any
 
 _repr = reprlib.Repr()
 _repr.maxstring = _repr.maxother = 40
@@ -52,13 +62,13 @@ class Bad:
         return self.what
 
 
-def show(value) -> str:
+def show(value: object) -> str:
     """``repr(value)``, cut to about 60 characters, control characters escaped."""
     text = _repr.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def text(value, n: int = 200) -> str:
+def text(value: object, n: int = 200) -> str:
     """``str(value)`` for a message: cut to ``n`` characters, control
     characters escaped (``\\x1b``), so no escape sequence reaches a terminal."""
     s = str(value)
@@ -66,7 +76,7 @@ def text(value, n: int = 200) -> str:
     return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in s)
 
 
-def describe(value) -> str:
+def describe(value: object) -> str:
     """What ``value`` is, in words, for a message."""
     if value is None:
         return "nothing (null)"
@@ -82,7 +92,7 @@ def describe(value) -> str:
     return f"a {type(value).__name__}"
 
 
-def check(f: Field, value, quoted: bool = True):
+def check(f: Field, value: object, quoted: bool = True) -> tuple[Plain, str | None]:
     """``(value, None)`` if ``value`` suits field ``f``, else ``(None, message)``.
 
     ``quoted``: the value was written in quotes (or may have been), which
@@ -117,7 +127,7 @@ def check(f: Field, value, quoted: bool = True):
     return value, None
 
 
-def _number(f: Field, value, quoted: bool):
+def _number(f: Field, value: object, quoted: bool) -> tuple[Plain, str | None]:
     want = "an integer" if f.kind == "int" else "a number"
     if isinstance(value, bool) or not isinstance(value, int | float):
         hint = ""
@@ -147,8 +157,6 @@ def _number(f: Field, value, quoted: bool):
 
 
 def _field(path: str) -> Field:
-    import re
-
     template = re.sub(r"\[\d+\]", "[]", path)
     if template not in FIELD or FIELD[template].kind in ("list", "mapping"):
         close = difflib.get_close_matches(template, list(FIELD), n=1)
@@ -157,7 +165,7 @@ def _field(path: str) -> Field:
     return FIELD[template]
 
 
-def check_override(path: str, value):
+def check_override(path: str, value: object) -> Plain:
     """Check ``value`` for the dotted field ``path`` (``"model.omega"``) alone;
     the value, or :class:`KitError` ``"path=value: what is wrong"``.
 
@@ -185,19 +193,79 @@ def check_override(path: str, value):
     return checked
 
 
-def apply_overrides(data: dict, overrides: dict) -> dict:
+def apply_overrides(data: dict[str, Any], overrides: Mapping[str, object]) -> dict:
     """A copy of the scenario mapping ``data`` with each dotted override set
-    (``{"model.omega": 25}``), each checked by :func:`check_override`."""
-    out = copy.deepcopy(data) if isinstance(data, dict) else {}
+    (``{"model.omega": 25}``) by :func:`set_path`, each value checked first by
+    :func:`check_override` (a sweep sets its values unchecked and checks the
+    whole scenario instead: :func:`kit.sweep.paths.resolve`)."""
+    out = data if isinstance(data, dict) else {}
     for path, value in overrides.items():
-        if "[" in str(path):
-            raise KitError(f"{path}: an item of a list cannot be overridden alone")
-        check_override(path, value)
-        *parents, key = str(path).split(".")
-        node = out
-        for name in parents:
-            if not isinstance(node.get(name), dict):
-                node[name] = {}
-            node = node[name]
-        node[key] = value
+        check_override(str(path), value)
+        out = set_path(out, str(path), value)
+    return out if overrides else copy.deepcopy(out)
+
+
+def steps_of(path: str) -> list[str | int]:
+    """The keys and list indices of a field path (``a.b[0]`` -> a, b, 0).
+
+    >>> steps_of("robot.scans[0].heading")
+    ['robot', 'scans', 0, 'heading']
+    """
+    return [
+        int(p[1:-1]) if p.startswith("[") else p
+        for p in re.findall(r"\[\d+\]|[^.\[\]]+", path)
+    ]
+
+
+def _join(steps: list[str | int]) -> str:
+    """The field path of ``steps`` (:func:`steps_of` undone)."""
+    out = ""
+    for s in steps:
+        out += f"[{s}]" if isinstance(s, int) else (f".{s}" if out else s)
+    return out
+
+
+def set_path(data: dict[str, Any], path: str, value: object) -> dict[str, Any]:
+    """A copy of the scenario mapping ``data`` with the field ``path`` set to
+    ``value`` (a copy too); ``data`` is left as it was.
+
+    The one setter of a dotted path, for :func:`apply_overrides` and a sweep's
+    overrides (:func:`kit.sweep.paths.apply`).  Missing (or null) sections are
+    created; ``[i]`` needs an existing list item; a step into something that
+    is not a mapping (``model: 5``) is a :class:`KitError`.  The value is not
+    checked here: :func:`check_override` checks one value alone,
+    :func:`kit.scenario.from_dict` the whole scenario.
+
+    Examples
+    --------
+    >>> set_path({"model": {"k": 0.9}}, "model.omega", 20)
+    {'model': {'k': 0.9, 'omega': 20}}
+    >>> set_path({"robot": {"scans": [{"start": [1, 1]}]}}, "robot.scans[0].heading", 9)
+    {'robot': {'scans': [{'start': [1, 1], 'heading': 9}]}}
+    >>> set_path({}, "robot.scans[0].heading", 90)
+    Traceback (most recent call last):
+    ...
+    kit.errors.KitError: robot.scans has no item [0]
+    >>> set_path({"model": 5}, "model.omega", 20)
+    Traceback (most recent call last):
+    ...
+    kit.errors.KitError: model is not a mapping, cannot set 'omega' in it
+    """
+    out = copy.deepcopy(data)
+    node: Any = out
+    steps = steps_of(path)
+    for i, step in enumerate(steps):
+        last = i == len(steps) - 1
+        where = _join(steps[:i]) or "the scenario"
+        if isinstance(step, int):
+            if not isinstance(node, list) or not -len(node) <= step < len(node):
+                raise KitError(f"{where} has no item [{step}]")
+        elif not isinstance(node, dict):
+            raise KitError(f"{where} is not a mapping, cannot set {step!r} in it")
+        elif not last and node.get(step) is None:
+            node[step] = {}
+        if last:
+            node[step] = copy.deepcopy(value)
+        else:
+            node = node[step]
     return out

@@ -8,65 +8,26 @@ scenario with :func:`kit.scenario.from_dict`.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
-import re
+from typing import Any
 
 from kit import scenario as ks
-from kit.errors import KitError
+from kit.scenario.values import Plain, set_path, steps_of
 
 __all__ = ["apply", "lookup", "resolve", "scenario_hash", "steps_of"]
 
 
-def steps_of(path: str) -> list[str | int]:
-    """The keys and list indices of a field path (``a.b[0]`` -> a, b, 0)."""
-    return [
-        int(p[1:-1]) if p.startswith("[") else p
-        for p in re.findall(r"\[\d+\]|[^.\[\]]+", path)
-    ]
+#: A copy of a scenario mapping with one field path set: the scenario's one
+#: setter (:func:`kit.scenario.values.set_path`; missing sections created,
+#: ``[i]`` an existing item).  The sweep sets values unchecked: :func:`resolve`
+#: checks the whole scenario, so each message names the sweep file's line.
+apply = set_path
 
 
-def apply(raw: dict, path: str, value) -> dict:
-    """A copy of the scenario mapping ``raw`` with ``path`` set to ``value``.
-
-    Missing sections are created; ``[i]`` needs an existing list item.
-
-    Examples
-    --------
-    >>> apply({"model": {"k": 0.9}}, "model.omega", 20)
-    {'model': {'k': 0.9, 'omega': 20}}
-    >>> apply({"robot": {"scans": [{"start": [1, 1]}]}}, "robot.scans[0].heading", 90)
-    {'robot': {'scans': [{'start': [1, 1], 'heading': 90}]}}
-    """
-    out = copy.deepcopy(raw)
-    node = out
-    steps = steps_of(path)
-    for i, step in enumerate(steps):
-        last = i == len(steps) - 1
-        where = _join(steps[:i]) or "the scenario"
-        if isinstance(step, int):
-            if not isinstance(node, list) or not -len(node) <= step < len(node):
-                raise KitError(f"{where} has no item [{step}]")
-            if last:
-                node[step] = copy.deepcopy(value)
-            else:
-                node = node[step]
-            continue
-        if not isinstance(node, dict):
-            raise KitError(f"{where} is not a mapping, cannot set {step!r} in it")
-        if last:
-            node[step] = copy.deepcopy(value)
-        else:
-            if node.get(step) is None:
-                node[step] = {}
-            node = node[step]
-    return out
-
-
-def lookup(raw: dict, path: str, default=None):
+def lookup(raw: dict[str, Any], path: str, default: object = None) -> Plain:
     """The value at ``path`` in ``raw``, else the scenario table's default."""
-    node = raw
+    node: Any = raw
     for step in steps_of(path):
         try:
             node = node[step]
@@ -78,14 +39,9 @@ def lookup(raw: dict, path: str, default=None):
     return default if f is None or f.default is None else f.default
 
 
-def _join(steps) -> str:
-    out = ""
-    for s in steps:
-        out += f"[{s}]" if isinstance(s, int) else (f".{s}" if out else s)
-    return out
-
-
-def resolve(raw: dict, overrides: dict, source: str):
+def resolve(
+    raw: dict[str, Any], overrides: dict[str, Plain], source: str
+) -> tuple[dict[str, Any], ks.Scenario]:
     """Apply ``overrides`` (path -> value) to ``raw`` and validate the result.
 
     The one place a sweep checks a scenario: it returns ``(mapping,
@@ -104,7 +60,7 @@ def resolve(raw: dict, overrides: dict, source: str):
 _UNSET = object()
 
 
-def _same(a, b) -> bool:
+def _same(a: object, b: object) -> bool:
     """Equal values (20 and 20.0 are; true and 1 are not)."""
     if isinstance(a, bool) or isinstance(b, bool):
         return a is b
@@ -112,7 +68,7 @@ def _same(a, b) -> bool:
     return (numbers or type(a) is type(b)) and a == b
 
 
-def scenario_hash(mapping: dict) -> str:
+def scenario_hash(mapping: dict[str, Any]) -> str:
     """Content hash of a resolved scenario mapping (16 hex digits of SHA-256).
 
     Examples
@@ -124,7 +80,7 @@ def scenario_hash(mapping: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _canonical(value):
+def _canonical(value: object) -> Plain:
     """Plain JSON data with whole floats as integers (20.0 is 20)."""
     if isinstance(value, dict):
         return {str(k): _canonical(v) for k, v in value.items()}

@@ -14,7 +14,7 @@ import math
 import re
 
 from kit.errors import KitError
-from kit.scenario.values import describe
+from kit.scenario.values import Plain, describe
 
 __all__ = ["seeds_of", "values_of", "MAX_VALUES"]
 
@@ -40,7 +40,7 @@ def _int_range(value: str, path: str) -> list[int]:
     return list(range(a, b + 1))
 
 
-def seeds_of(value, path: str) -> list[int]:
+def seeds_of(value: object, path: str) -> list[int]:
     """Seeds from an integer, a list of integers or ``"a..b"`` (inclusive)."""
     if isinstance(value, str):
         value = _int_range(value, path)
@@ -62,7 +62,7 @@ def seeds_of(value, path: str) -> list[int]:
     return list(value)
 
 
-def _number(value, what) -> float:
+def _number(value: object, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise KitError(f"{what}: must be a number, got {_kind(value)}")
     if not math.isfinite(value):
@@ -70,7 +70,7 @@ def _number(value, what) -> float:
     return value
 
 
-def values_of(value, path: str) -> list:
+def values_of(value: object, path: str) -> list[Plain]:
     """An axis's values: a list, ``"a..b"`` or ``{from:, to:, step: | num:}``.
 
     Ranges include both ends; ``step`` values are rounded to 12 decimals so that
