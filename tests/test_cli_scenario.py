@@ -137,3 +137,29 @@ def test_names_are_drawn_and_printed_as_text_not_markup(tmp_path, capsys):
     assert main(["validate", str(bad)]) == 2
     out = capsys.readouterr().out
     assert "\x1b" not in out and "\\x1b[2J" in out
+
+
+def test_a_scenario_with_its_own_world_class_still_has_a_room_to_draw(
+    tmp_path, monkeypatch, capsys
+):
+    # Scenario.room is required: every way to a scenario (load, from_dict,
+    # a world class named by a dotted path) builds the room from the file.
+    (tmp_path / "plain_worlds.py").write_text(
+        "from kit.world import PolygonWorld\nclass Plain(PolygonWorld):\n    pass\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    data = {"world": "plain_worlds:Plain", "grid": {"cols": 20, "rows": 15},
+            "robot": {"scans": [{"start": [4, 4]}]}}  # fmt: skip
+    s = ks.from_dict(data)
+    assert type(s.world).__name__ == "Plain"
+    assert s.room.boundary.shape == (4, 2)
+    assert len(draw(s).axes[0].patches) == 1
+    (tmp_path / "own.yaml").write_text(
+        "world: plain_worlds:Plain\ngrid: {cols: 20, rows: 15}\n"
+        "robot: {scans: [{start: [4, 4]}]}\n"
+    )
+    assert main(["show", "own.yaml"]) == 0
+    assert imread(tmp_path / "own.png").shape[0] > 100
+    with pytest.raises(TypeError, match="room"):
+        ks.Scenario("x", 1, s.world, "box", s.grid, s.sensor, s.model, s.robot)

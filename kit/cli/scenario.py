@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,6 +23,7 @@ from kit.scenario.values import text
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
+    from matplotlib.figure import Figure
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -92,7 +94,7 @@ def show_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def draw(scenario):
+def draw(scenario: ks.Scenario) -> Figure:
     """A :class:`matplotlib.figure.Figure` of the scenario's room, in cells."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -183,7 +185,7 @@ def draw(scenario):
     return fig
 
 
-def _colours(names):
+def _colours(names: Iterable[str]) -> dict[str, tuple[float, float, float, float]]:
     from matplotlib import colormaps
 
     cmap = colormaps["tab10"]

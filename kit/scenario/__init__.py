@@ -33,6 +33,7 @@ Grid(cols=20, rows=15, cell=0.2)
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from kit.errors import KitError
@@ -71,7 +72,7 @@ __all__ = [
 ]  # fmt: skip
 
 
-def load(path) -> Scenario:
+def load(path: str | os.PathLike[str]) -> Scenario:
     """Read, check and build the scenario in the YAML file ``path``; the
     world named by a dotted path is imported.
 
@@ -90,7 +91,7 @@ def load(path) -> Scenario:
     return scenario
 
 
-def from_dict(data, source: str = "<dict>") -> Scenario:
+def from_dict(data: object, source: str = "<dict>") -> Scenario:
     """Check and build a scenario from an already-parsed mapping.
 
     ``source`` names it in messages.  Raises :class:`KitError` like :func:`load`.
@@ -106,7 +107,7 @@ def from_dict(data, source: str = "<dict>") -> Scenario:
     return Builder(source, {}, "unnamed").build(data)
 
 
-def validate(path) -> list[str]:
+def validate(path: str | os.PathLike[str]) -> list[str]:
     """Every problem of the scenario file ``path``, one message each ([] if
     valid).  A world named by a dotted path is not imported: validating a
     file runs no code of anyone's."""

@@ -13,17 +13,21 @@ import difflib
 import importlib.util
 import math
 import re
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 import kit.scenario.fields as kf
 from kit import geometry as geo
 from kit import world as kw
 from kit.errors import KitError
 from kit.scenario.fields import FIELD
+from kit.scenario.objects import Grid, Robot, Room, Scan, Scenario, Shape
 from kit.scenario.read import Problems
 from kit.scenario.rules import RULES
-from kit.scenario.values import check, describe, show, text
+from kit.scenario.values import Plain, check, describe, show, text
 from kit.sensor import Sensor
 
 _MISSING = object()
@@ -33,7 +37,13 @@ _KINDS = ("polygon", "rect", "circle")
 class Builder:
     """Collects problems (``.problems``: (path, message)) while it builds."""
 
-    def __init__(self, source, lines, default_name, build_world=True):
+    def __init__(
+        self,
+        source: str,
+        lines: Mapping[str, int],
+        default_name: str,
+        build_world: bool = True,
+    ):
         self.source, self.lines, self.default_name = source, lines, default_name
         self.quoted = getattr(lines, "quoted", None)  # None: unknown (from_dict)
         self.build_world = build_world
@@ -68,7 +78,7 @@ class Builder:
         return [out[i] for i in order]
 
     # -- plain values, by the table
-    def mapping(self, data, key, path):
+    def mapping(self, data: object, key: str, path: str) -> dict[Any, Plain]:
         """The sub-mapping ``data[key]`` ({} if absent or not a mapping)."""
         value = data.get(key) if isinstance(data, dict) else None
         if value is not None and not isinstance(value, dict):
@@ -77,7 +87,7 @@ class Builder:
             )
         return value if isinstance(value, dict) else {}
 
-    def keys(self, data, allowed, path):
+    def keys(self, data: Iterable[object], allowed: Sequence[str], path: str) -> None:
         for key in data:
             if key not in allowed:
                 sub = f"{path}.{key}" if path else str(key)
@@ -87,7 +97,14 @@ class Builder:
                     sub, f"unknown key {show(key)}{hint} (known: {', '.join(allowed)})"
                 )
 
-    def value(self, data, key, path, template, default=_MISSING):
+    def value(
+        self,
+        data: Mapping[Any, Plain],
+        key: str,
+        path: str,
+        template: str,
+        default: Plain = _MISSING,
+    ) -> Plain:
         """``data[key]`` checked by the row ``template`` (its default if absent
         or wrong; ``default`` replaces the row's)."""
         f = FIELD[template]
@@ -103,7 +120,7 @@ class Builder:
             return default
         return checked
 
-    def section(self, data, name) -> dict:
+    def section(self, data: Mapping[Any, Plain], name: str) -> dict[str, Plain]:
         """Every plain field of section ``name``, in the file's units."""
         rows = kf.section(name)
         sub = self.mapping(data, name, name) if name else data
@@ -115,7 +132,7 @@ class Builder:
             if f.kind not in ("list", "mapping", "point", "polygon", "material")
         }
 
-    def point(self, value, path):
+    def point(self, value: object, path: str) -> tuple[float, float] | None:
         """An (x, y) pair of numbers, or None."""
         if not isinstance(value, list | tuple) or len(value) != 2:
             self.error(
@@ -143,7 +160,7 @@ class Builder:
             )
         return False
 
-    def polygon(self, value, path):
+    def polygon(self, value: object, path: str) -> NDArray[np.float64] | None:
         """An (n, 2) array of a simple polygon, or None."""
         if not isinstance(value, list):
             self.error(
@@ -184,7 +201,14 @@ class Builder:
             return None
         return poly
 
-    def material(self, data, key, path, default, materials):
+    def material(
+        self,
+        data: Mapping[Any, Plain],
+        key: str,
+        path: str,
+        default: str,
+        materials: Mapping[str, float],
+    ) -> str:
         name = self.value(data, key, path, "room.obstacles[].name", default)
         if name not in materials:
             close = difflib.get_close_matches(name, list(materials), n=1)
@@ -198,9 +222,7 @@ class Builder:
         return name
 
     # -- the scenario
-    def build(self, data):
-        from kit.scenario.objects import Grid, Robot, Scan, Scenario
-
+    def build(self, data: Mapping[Any, Plain]) -> Scenario:
         self.keys(data, kf.SECTIONS, "")
         top = self.section(data, "")
         g = self.section(data, "grid")
@@ -251,7 +273,7 @@ class Builder:
             room=room,
         )
 
-    def materials(self, data) -> dict[str, float]:
+    def materials(self, data: Mapping[Any, Plain]) -> dict[str, float]:
         known = {n: math.degrees(m.critical_angle) for n, m in kw.MATERIALS.items()}
         for name, spec in self.mapping(data, "materials", "materials").items():
             path = f"materials.{name}"
@@ -279,9 +301,12 @@ class Builder:
                 known[name] = float(angle)
         return known
 
-    def room(self, data, g, materials):
-        from kit.scenario.objects import Room
-
+    def room(
+        self,
+        data: Mapping[Any, Plain],
+        g: Mapping[str, Plain],
+        materials: dict[str, float],
+    ) -> Room:
         r = self.mapping(data, "room", "room")
         self.keys(r, [f.key for f in kf.section("room")], "room")
         cols, rows = g["cols"], g["rows"]
@@ -314,17 +339,24 @@ class Builder:
                 f"{kf.MAX_OBSTACLES} (kit.scenario.MAX_OBSTACLES)",
             )
             items = []
-        shapes = []
+        shapes: list[Shape] = []
         for i, spec in enumerate(items):
             if self.vertices > kf.MAX_TOTAL_VERTICES:
                 break  # said once; the rest would only cost time
-            shapes.append(self.obstacle(spec, i, material, height, materials, boundary))
-        shapes = [s for s in shapes if s is not None]
+            shape = self.obstacle(spec, i, material, height, materials, boundary)
+            if shape is not None:
+                shapes.append(shape)
         return Room(boundary, material, float(height), shapes, materials)
 
-    def obstacle(self, spec, i, material, height, materials, boundary):
-        from kit.scenario.objects import Shape
-
+    def obstacle(
+        self,
+        spec: object,
+        i: int,
+        material: str,
+        height: float,
+        materials: Mapping[str, float],
+        boundary: NDArray[np.float64],
+    ) -> Shape | None:
         path = f"room.obstacles[{i}]"
         if not isinstance(spec, dict):
             self.error(
@@ -363,7 +395,7 @@ class Builder:
             return None
         return Shape(name, kind, poly, mat, float(h))
 
-    def shape(self, kind, value, sub):
+    def shape(self, kind: str, value: object, sub: str) -> NDArray[np.float64] | None:
         """The outline (cells) of a polygon:, rect: or circle: value, or None."""
         if kind == "polygon":
             return self.polygon(value, sub)
@@ -391,7 +423,9 @@ class Builder:
             return None
         return kw.rect(v["x"], v["y"], v["w"], v["h"], math.radians(v["angle"]))
 
-    def scans(self, r, room):
+    def scans(
+        self, r: Mapping[Any, Plain], room: Room
+    ) -> list[tuple[tuple[float, float], float]]:
         items = r.get("scans")
         default = items is None
         if default:
@@ -432,7 +466,9 @@ class Builder:
                 out.append((start, heading))
         return out
 
-    def free(self, p, path, room, note="") -> bool:
+    def free(
+        self, p: tuple[float, float], path: str, room: Room, note: str = ""
+    ) -> bool:
         """Is ``p`` (cells) strictly inside the room and outside every obstacle?"""
         pt = np.array([p], dtype=float)
         where = geo.where(pt, room.boundary)[0]
@@ -454,7 +490,7 @@ class Builder:
                     return False
         return True
 
-    def world(self, world_name, room, sensor):
+    def world(self, world_name: str, room: Room, sensor: Sensor) -> kw.World | None:
         """The world (in metres) by :func:`kit.world.make_world`, built only
         with ``build_world`` (:func:`kit.scenario.validate` checks the name
         alone: a dotted path ``package.module:Class`` is not imported, and

@@ -8,11 +8,15 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from kit.scenario.fields import FIELD, FIELDS, si_default
+
+if TYPE_CHECKING:
+    from kit.sensor import Sensor
 
 __all__ = ["Grid", "Scan", "Robot", "Shape", "Room", "Scenario"]
 
@@ -78,7 +82,7 @@ class Shape:
 
     name: str
     kind: str
-    polygon: np.ndarray
+    polygon: NDArray[np.float64]
     material: str
     height: float
 
@@ -87,7 +91,7 @@ class Shape:
 class Room:
     """The room as the scenario gave it, in metres: what ``kit show`` draws."""
 
-    boundary: np.ndarray
+    boundary: NDArray[np.float64]
     material: str = FIELD["room.material"].default
     height: float = FIELD["room.height"].default
     obstacles: list[Shape] = field(default_factory=list)
@@ -106,15 +110,21 @@ class Room:
 
 @dataclass
 class Scenario:
-    """A validated scenario, in SI units (see the module docstring)."""
+    """A validated scenario, in SI units (see the module docstring).
+
+    ``room`` is what the file says (what ``kit show`` draws); ``world`` what
+    the simulator casts rays in, built from the room (or a class named by a
+    dotted path, given the room).  Every scenario :func:`kit.scenario.load`
+    and :func:`kit.scenario.from_dict` return has both.
+    """
 
     name: str
     seed: int
-    world: Any
+    world: Any  # a kit.world.World (None inside validate(), which returns none)
     world_name: str
     grid: Grid
-    sensor: Any
-    model: dict
-    robot: Any
+    sensor: Sensor
+    model: dict[str, Any]
+    robot: Any  # a Robot: made from the table, a type mypy cannot see
+    room: Room
     path: Path | None = None
-    room: Room | None = None
