@@ -22,11 +22,16 @@ import io
 import logging
 import os
 import time
-from collections.abc import Callable, Iterable
-from typing import Any
+from collections.abc import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Any
 
 from kit.errors import KitError
-from kit.sweep.table import MAX_ERROR, flatten
+from kit.sweep.table import MAX_ERROR, Row, flatten
+
+if TYPE_CHECKING:
+    from dask.distributed import Client
+
+    from kit.sweep.spec import Run
 
 __all__ = ["execute", "job_of", "row_of", "cluster", "run_all"]
 
@@ -49,7 +54,7 @@ WORKER_CONFIG = {
 _CONNECT = "distributed.comm.timeouts.connect"
 
 
-def job_of(run, keep_map: bool = False) -> dict:
+def job_of(run: Run, keep_map: bool = False) -> dict[str, Any]:
     """What a worker needs for one run: plain data, cheap to send."""
     return {
         "scenario": run.scenario,
@@ -66,7 +71,7 @@ def one_line(err: BaseException) -> str:
     return text if len(text) <= MAX_ERROR else text[: MAX_ERROR - 3] + "..."
 
 
-def execute(job: dict) -> dict:
+def execute(job: dict[str, Any]) -> dict[str, Any]:
     """Run one job on this process; ``{"metrics", "error", "wall_time_s",
     "cpu_time_s", "kit_version", "map"}`` (``error`` None on success)."""
     import kit
@@ -107,7 +112,7 @@ def execute(job: dict) -> dict:
     return out
 
 
-def row_of(run, result: dict) -> dict:
+def row_of(run: Run, result: dict[str, Any]) -> Row:
     """The table row of ``run`` from :func:`execute`'s result."""
     row = {"scenario": run.scenario, "seed": run.seed, **run.params}
     row["status"] = "failed" if result.get("error") else "ok"
@@ -138,7 +143,9 @@ def cores() -> int:
 
 
 @contextlib.contextmanager
-def cluster(scheduler: str | None = None, workers: int | None = None):
+def cluster(
+    scheduler: str | None = None, workers: int | None = None
+) -> Iterator[tuple[Client, str | None]]:
     """A :class:`dask.distributed.Client` on a real cluster or an embedded one.
 
     Yields ``(client, dashboard)``, the dashboard's address or None.  The
@@ -189,11 +196,11 @@ def cluster(scheduler: str | None = None, workers: int | None = None):
 
 
 def run_all(
-    client,
-    runs: Iterable,
+    client: Client,
+    runs: Iterable[Run],
     keep_map: bool,
-    on_row: Callable[[object, dict, bytes | None], None],
-    fn: Callable[[dict], dict] | None = None,
+    on_row: Callable[[Run, Row, bytes | None], None],
+    fn: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
 ) -> None:
     """Submit every run to ``client``; call ``on_row(run, row, map_bytes)`` for
     each as it finishes (in the order they finish).  ``fn`` replaces

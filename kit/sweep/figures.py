@@ -13,11 +13,14 @@ variants) in the order they appear.
 
 from __future__ import annotations
 
+import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from kit.sweep.summary import mean_sd, numeric
+from kit.sweep.table import Row
 
 __all__ = ["axis_figure", "heat_map", "draw_all"]
 
@@ -31,10 +34,10 @@ def _name(axis: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]", "_", axis)
 
 
-def _values(rows, axis):
+def _values(rows: Sequence[Row], axis: str) -> tuple[list[Any], dict[str, float], bool]:
     """The distinct values of ``axis`` and each one's x position."""
     seen = list(dict.fromkeys(repr(r.get(axis)) for r in rows))
-    raw = {repr(r.get(axis)): r.get(axis) for r in rows}
+    raw: dict[str, Any] = {repr(r.get(axis)): r.get(axis) for r in rows}
     values = [raw[k] for k in seen]
     if all(numeric(v) is not None for v in values):
         values = sorted(values)
@@ -42,7 +45,13 @@ def _values(rows, axis):
     return values, {repr(v): float(i) for i, v in enumerate(values)}, True
 
 
-def axis_figure(rows, axis, metrics, path, title=""):
+def axis_figure(
+    rows: Sequence[Row],
+    axis: str,
+    metrics: Sequence[str],
+    path: str | os.PathLike[str],
+    title: str = "",
+) -> Path | None:
     """``path``: each of ``metrics`` against ``axis`` (mean ± sd per scenario)."""
     import matplotlib
 
@@ -109,7 +118,14 @@ def axis_figure(rows, axis, metrics, path, title=""):
     return Path(path)
 
 
-def heat_map(rows, a, b, metric, path, title=""):
+def heat_map(
+    rows: Sequence[Row],
+    a: str,
+    b: str,
+    metric: str,
+    path: str | os.PathLike[str],
+    title: str = "",
+) -> Path:
     """``path``: the mean ``metric`` over seeds on each pair of values of a, b."""
     import matplotlib
 
@@ -163,7 +179,13 @@ def heat_map(rows, a, b, metric, path, title=""):
     return Path(path)
 
 
-def draw_all(rows, axes, metrics, metric, out) -> list[Path]:
+def draw_all(
+    rows: Sequence[Row],
+    axes: Sequence[str],
+    metrics: Sequence[str],
+    metric: str,
+    out: str | os.PathLike[str],
+) -> list[Path]:
     """Every picture of a sweep into the folder ``out``; their paths."""
     out = Path(out)
     if not any(r.get("status") != "failed" for r in rows):

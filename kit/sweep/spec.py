@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import difflib
 import itertools
+import os
 import re
 import sys
 from dataclasses import dataclass, field
@@ -157,7 +158,7 @@ def _overrides(problems, data, key) -> dict:
     return out
 
 
-def load(path, progress: bool = False) -> Sweep:
+def load(path: str | os.PathLike[str], progress: bool = False) -> Sweep:
     """Read and check the sweep file ``path``; every run's scenario is validated.
 
     ``progress``: a progress bar (on stderr) while the settings are checked.

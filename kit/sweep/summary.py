@@ -21,12 +21,23 @@ Examples
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
-__all__ = ["groups", "best", "text", "markdown", "numeric", "mean_sd"]
+from kit.sweep.table import Row
+
+__all__ = ["groups", "best", "text", "markdown", "numeric", "mean_sd", "Group", "Stat"]
+
+#: A metric over the seeds of one setting: (mean, standard deviation, count).
+Stat = tuple[float, float, int]
+#: One setting of :func:`groups`: ``scenario``, each parameter column, ``n``,
+#: ``failed``, ``errors`` (list of str) and each metric's :data:`Stat` or None.
+Group = dict[str, Any]
 
 
-def numeric(value) -> float | None:
+def numeric(value: object) -> float | None:
     """A finite float for a number, None for anything else."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         return None
@@ -41,11 +52,13 @@ def mean_sd(values: list[float]) -> tuple[float, float]:
     return mean, sd
 
 
-def groups(rows, columns, metrics) -> list[dict]:
+def groups(
+    rows: Iterable[Row], columns: Sequence[str], metrics: Sequence[str]
+) -> list[Group]:
     """One dict per (scenario, setting), in the order they first appear:
     the parameter values, ``n`` runs, ``failed``, ``errors`` (distinct), and
     ``metric -> (mean, sd, count)`` over the successful runs."""
-    out: dict[tuple, dict] = {}
+    out: dict[tuple[object, ...], Group] = {}
     for r in rows:
         key = (r.get("scenario"), *(repr(r.get(c)) for c in columns))
         g = out.setdefault(
@@ -75,9 +88,9 @@ def groups(rows, columns, metrics) -> list[dict]:
     return list(out.values())
 
 
-def best(grouped, metric) -> dict[str, dict]:
+def best(grouped: Iterable[Group], metric: str) -> dict[str, Group]:
     """Scenario -> the group with the highest mean ``metric`` (ties: first)."""
-    out: dict[str, dict] = {}
+    out: dict[str, Group] = {}
     for g in grouped:
         if g.get(metric) is None:
             continue
@@ -87,20 +100,25 @@ def best(grouped, metric) -> dict[str, dict]:
     return out
 
 
-def _setting(g, columns) -> str:
+def _setting(g: Group, columns: Sequence[str]) -> str:
     if "variant" in columns:  # the other columns follow from the variant
         return f"variant {g['variant']!r}"
     return ", ".join(f"{c}={g[c]}" for c in columns) or "(the scenario as it is)"
 
 
-def _cell(stat) -> str:
+def _cell(stat: Stat | None) -> str:
     if stat is None:
         return "-"
     mean, sd, n = stat
     return f"{mean:.3f} ± {sd:.3f}" if n > 1 else f"{mean:.3f}"
 
 
-def text(grouped, columns, metrics, metric) -> str:
+def text(
+    grouped: Sequence[Group],
+    columns: Sequence[str],
+    metrics: Sequence[str],
+    metric: str,
+) -> str:
     """The summary table (one line per setting) and the best setting per scenario."""
     head = ["scenario", *columns, "runs", "failed", *metrics]
     body = [
@@ -129,7 +147,16 @@ def text(grouped, columns, metrics, metric) -> str:
     return "\n".join(lines)
 
 
-def markdown(grouped, columns, metrics, metric, *, title, command, figures=()) -> str:
+def markdown(
+    grouped: Sequence[Group],
+    columns: Sequence[str],
+    metrics: Sequence[str],
+    metric: str,
+    *,
+    title: str,
+    command: str,
+    figures: Iterable[str | os.PathLike[str]] = (),
+) -> str:
     """A Markdown report: the table with differences to the baseline (the first
     setting of each scenario), the best settings, the figures."""
     lines = [
@@ -140,7 +167,7 @@ def markdown(grouped, columns, metrics, metric, *, title, command, figures=()) -
     ]
     head = ["scenario", *columns, "runs", *metrics]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    first: dict[str, dict] = {}
+    first: dict[str, Group] = {}
     for g in grouped:
         base = first.setdefault(g["scenario"], g)
         cells = [str(g["scenario"]), *(f"`{g[c]}`" for c in columns), str(g["n"])]

@@ -34,12 +34,13 @@ import io
 import json
 import math
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO, TextIO
 
 from kit.errors import KitError
 
-__all__ = ["Table", "read", "flatten", "encode", "decode", "write_parquet"]
+__all__ = ["Table", "Row", "read", "flatten", "encode", "decode", "write_parquet"]
 
 #: Columns every row has, in this order, before the parameters and metrics.
 FIRST = ("scenario", "seed")
@@ -50,8 +51,13 @@ LAST = ("wall_time_s", "cpu_time_s", "kit_version", "scenario_hash")
 #: Longest error message kept, characters.
 MAX_ERROR = 500
 
+#: One row of the table: column -> value (None, bool, int, float, str, or a
+#: list or mapping as :func:`decode` reads JSON back); a metric of a newer kit
+#: may be anything :func:`encode` writes.
+Row = dict[str, Any]
 
-def flatten(metrics: dict, prefix: str = "") -> dict:
+
+def flatten(metrics: Mapping[str, object], prefix: str = "") -> dict[str, object]:
     """Nested mappings flattened by dotted names; lists and others kept.
 
     Examples
@@ -69,7 +75,7 @@ def flatten(metrics: dict, prefix: str = "") -> dict:
     return out
 
 
-def encode(value) -> str:
+def encode(value: object) -> str:
     """A cell of the CSV file: JSON for lists, ``repr`` precision for floats.
 
     Examples
@@ -90,7 +96,7 @@ def encode(value) -> str:
     return " ".join(str(value).split())  # one line
 
 
-def decode(text: str):
+def decode(text: str) -> Any:
     """The value of a CSV cell written by :func:`encode`.
 
     Examples
@@ -138,7 +144,7 @@ def _lines(path: Path) -> tuple[list[str], int]:
     return text.splitlines(), end
 
 
-def _parse(path: Path, lines: list[str]) -> tuple[list[str], list[dict], int]:
+def _parse(path: Path, lines: list[str]) -> tuple[list[str], list[Row], int]:
     """(header, rows of decoded values, malformed rows skipped)."""
     if not lines:
         return [], [], 0
@@ -161,7 +167,7 @@ def _parse(path: Path, lines: list[str]) -> tuple[list[str], list[dict], int]:
     return header, rows, bad
 
 
-def read(path) -> list[dict]:
+def read(path: str | os.PathLike[str]) -> list[Row]:
     """The rows of a results table (empty cells left out); a torn last line
     and malformed rows are ignored."""
     path = Path(path)
@@ -169,7 +175,7 @@ def read(path) -> list[dict]:
     return _parse(path, lines)[1]
 
 
-def _order(names, params=()) -> list[str]:
+def _order(names: Iterable[str], params: Iterable[str] = ()) -> list[str]:
     """Column order: FIRST, parameters, STATUS, metrics (as they came), LAST."""
     names = list(dict.fromkeys(names))
     head = [c for c in FIRST if c in names]
@@ -192,11 +198,11 @@ class Table:
     ``params`` is the order of the parameter columns.
     """
 
-    def __init__(self, path, params=()):
+    def __init__(self, path: str | os.PathLike[str], params: Iterable[str] = ()):
         self.path = Path(path)
         self.params = list(params)
         self.header: list[str] = []
-        self.rows: list[dict] = []
+        self.rows: list[Row] = []
         self.malformed = 0
         self._file: BinaryIO | None = None
         self._lock: TextIO | None = None
@@ -237,7 +243,7 @@ class Table:
             self._file.seek(end)
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         if self._file is not None:
             self._file.close()
         if self._lock is not None:
@@ -261,7 +267,7 @@ class Table:
             self._rewrite(self.header)
         return dropped
 
-    def append(self, row: dict) -> None:
+    def append(self, row: Row) -> None:
         """Append one row and make it durable (flush and fsync) before returning."""
         self.rows.append(dict(row))
         if not self.header or not set(row) <= set(self.header):
@@ -280,7 +286,7 @@ class Table:
             _csv_line([encode(r.get(c)) for c in header]) for r in self.rows
         )
 
-        def write(tmp):
+        def write(tmp: str) -> None:
             with open(tmp, "w", encoding="utf-8", newline="") as f:
                 f.write(text)
                 f.flush()
@@ -292,7 +298,9 @@ class Table:
         self._file = open(self.path, "ab")  # noqa: SIM115
 
 
-def write_parquet(csv_path, parquet_path) -> Path | None:
+def write_parquet(
+    csv_path: str | os.PathLike[str], parquet_path: str | os.PathLike[str]
+) -> Path | None:
     """``results.parquet`` from the table when pyarrow is importable, else None."""
     try:
         import pyarrow as pa
