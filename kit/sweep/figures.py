@@ -17,10 +17,13 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kit.sweep.summary import mean_sd, numeric
 from kit.sweep.table import Row
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["axis_figure", "heat_map", "draw_all"]
 
@@ -43,6 +46,16 @@ def _values(rows: Sequence[Row], axis: str) -> tuple[list[Any], dict[str, float]
         values = sorted(values)
         return values, {repr(v): float(v) for v in values}, False
     return values, {repr(v): float(i) for i, v in enumerate(values)}, True
+
+
+def _save(fig: Figure, path: str | os.PathLike[str]) -> Path:
+    """Lay out ``fig``, write it to ``path`` (110 dpi) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
 
 
 def axis_figure(
@@ -112,10 +125,7 @@ def axis_figure(
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize="small")
     fig.suptitle(title or f"{', '.join(metrics)} against {axis} (mean ± sd over seeds)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def heat_map(
@@ -173,10 +183,7 @@ def heat_map(
         ax.set_title(sc)
         fig.colorbar(im, ax=ax, label=metric)
     fig.suptitle(title or f"mean {metric} over seeds")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def draw_all(
