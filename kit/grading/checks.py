@@ -14,10 +14,13 @@ import importlib
 import math
 import os
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 #: Seconds a single test may take before it is stopped (``KIT_TIMEOUT``).
 DEFAULT_TIMEOUT = 10.0
@@ -28,16 +31,22 @@ def reference_mode() -> bool:
     return os.environ.get("KIT_GRADE", "").strip().lower() == "reference"
 
 
-def resolve(target: str):
-    """The object a ``"package.module:name"`` target names."""
+def resolve(target: str) -> Any:
+    """The object a ``"package.module:name"`` target names (anything a module
+    holds: the caller knows what it asked for)."""
     module, _, name = target.partition(":")
-    obj = importlib.import_module(module)
+    obj: Any = importlib.import_module(module)
     for part in name.split("."):
         obj = getattr(obj, part)
     return obj
 
 
-def reference(target: str) -> Callable:
+_F = TypeVar("_F", bound=Callable[..., Any])
+_E = TypeVar("_E", bound=BaseException)
+_T = TypeVar("_T")
+
+
+def reference(target: str) -> Callable[[_F], _F]:
     """Mark an exercise stub with the kit function it re-implements.
 
     ``target`` is ``"package.module:name"``.  Normally the decorator returns
@@ -56,10 +65,11 @@ def reference(target: str) -> Callable:
     'kit.equations:certainty'
     """
 
-    def wrap(fn):
+    def wrap(fn: _F) -> _F:
         if reference_mode():
-            return resolve(target)
-        fn.__kit_reference__ = target
+            kits: _F = resolve(target)  # the function the stub stands for
+            return kits
+        setattr(fn, "__kit_reference__", target)  # noqa: B010 - any function takes it
         return fn
 
     return wrap
@@ -87,7 +97,42 @@ class StudentExit(Exception):
     """A student's function called ``sys.exit()`` (seen from the grader)."""
 
 
-def _short(x) -> str:
+_ORIGIN = "__kit_origin__"
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where an exception of a student's function came from, as the worker
+    said: the proxy (:mod:`kit.grading.remote`) marks the exception it raises
+    with it, and :func:`hint_for` reads it.
+
+    Examples
+    --------
+    >>> exc = Origin(where=("rho", "exercise.py line 3")).mark(ValueError("x"))
+    >>> hint_for(exc)
+    'rho() raised ValueError: x (exercise.py line 3)'
+    """
+
+    #: The student's function the grader called.
+    function: str | None = None
+    #: ``(function, "file line N")`` of the student's code that raised.
+    where: tuple[str, str] | None = None
+    #: The student's exception class, when it was rebuilt as another one.
+    kind: str | None = None
+
+    def mark(self, exc: _E) -> _E:
+        """``exc``, marked with this origin."""
+        setattr(exc, _ORIGIN, self)  # noqa: B010 - any exception takes attributes
+        return exc
+
+    @staticmethod
+    def of(exc: BaseException) -> Origin:
+        """The origin ``exc`` was marked with (an empty one if none)."""
+        found = getattr(exc, _ORIGIN, None)
+        return found if isinstance(found, Origin) else Origin()
+
+
+def _short(x: object) -> str:
     """A short description of a value for a hint (never a whole array)."""
     if isinstance(x, np.ndarray) and x.ndim > 0:
         if x.size <= 4 and x.dtype.kind in "biuf":
@@ -101,16 +146,16 @@ def _short(x) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _arg_repr(args, kwargs) -> str:
+def _arg_repr(args: Sequence[object], kwargs: dict[str, object]) -> str:
     parts = [_short(a) for a in args] + [f"{k}={_short(v)}" for k, v in kwargs.items()]
     return ", ".join(parts)
 
 
-def _copy(x):
+def _copy(x: _T) -> _T:
     return x.copy() if isinstance(x, np.ndarray) else x
 
 
-def _mismatch(got, want, rtol, atol) -> str | None:
+def _mismatch(got: object, want: object, rtol: float, atol: float) -> str | None:
     """Why ``got`` does not match ``want``, or None when it does."""
     if want is None or isinstance(want, (str, bytes, bool)):
         return None if got == want else f"you returned {_short(got)}, not {want!r}"
@@ -144,7 +189,15 @@ def _mismatch(got, want, rtol, atol) -> str | None:
     )
 
 
-def agree(student, ref, *args, hint: str, rtol=1e-7, atol=1e-9, **kwargs):
+def agree(
+    student: Callable[..., object],
+    ref: Callable[..., object],
+    *args: object,
+    hint: str,
+    rtol: float = 1e-7,
+    atol: float = 1e-9,
+    **kwargs: object,
+) -> object:
     """Call the student's function and the kit's with the same arguments and
     fail with ``hint`` if the results differ.
 
@@ -168,7 +221,7 @@ def agree(student, ref, *args, hint: str, rtol=1e-7, atol=1e-9, **kwargs):
     return got
 
 
-def same_signature(student, ref) -> None:
+def same_signature(student: Callable[..., object], ref: Callable[..., object]) -> None:
     """Fail unless ``student`` takes the same arguments (names and defaults)
     as the kit's ``ref``.
 
@@ -178,7 +231,7 @@ def same_signature(student, ref) -> None:
     """
     import inspect
 
-    def args(fn):
+    def args(fn: Callable[..., object]) -> list[tuple[str, object]]:
         return [
             (p.name, p.default)
             for p in inspect.signature(fn).parameters.values()
@@ -197,7 +250,7 @@ def same_signature(student, ref) -> None:
         )
 
 
-def expect(condition, hint: str) -> None:
+def expect(condition: npt.ArrayLike, hint: str) -> None:
     """Fail with ``hint`` unless ``condition`` holds.
 
     Examples
@@ -211,8 +264,10 @@ def expect(condition, hint: str) -> None:
 def _student_frame(exc: BaseException) -> tuple[str, str] | None:
     """(function, 'file line N') of the student's code that raised ``exc``:
     what the worker reported for it, else the innermost frame of a file
-    named ``exercise.py``."""
-    where = getattr(exc, "__kit_where__", None)
+    named ``exercise.py`` (an exception raised in this process, as in the
+    kit's own tests; :func:`kit.grading.worker._where` finds the frame in the
+    worker, where a traceback never reaches the grader)."""
+    where = Origin.of(exc).where
     if where is not None:
         return where
     tb = traceback.extract_tb(exc.__traceback__)
@@ -234,7 +289,7 @@ def hint_for(exc: BaseException, timeout: float = DEFAULT_TIMEOUT) -> str:
     while isinstance(exc, BaseExceptionGroup) and exc.exceptions:
         exc = exc.exceptions[0]
     where = _student_frame(exc)
-    name = getattr(exc, "__kit_function__", None) or (where[0] if where else None)
+    name = Origin.of(exc).function or (where[0] if where else None)
     fn = f"{name}()" if name else "your code"
     if isinstance(exc, (GradeFailure, ExerciseError, WorkerDied)):
         return str(exc)
@@ -252,7 +307,7 @@ def hint_for(exc: BaseException, timeout: float = DEFAULT_TIMEOUT) -> str:
     if where:
         msg = str(exc).splitlines()[0] if str(exc) else ""
         at = f" ({where[1]})" if where[1] else ""
-        kind = getattr(exc, "__kit_type__", None) or type(exc).__name__
+        kind = Origin.of(exc).kind or type(exc).__name__
         return f"{fn} raised {kind}: {msg}{at}"
     if isinstance(exc, AssertionError):
         first = str(exc).split("\nassert ")[0].strip()
@@ -272,11 +327,13 @@ def seconds(text: str) -> float:
     ...
     argparse.ArgumentTypeError: must be a positive number of seconds, got '0'
     """
+    from kit.cli import finite_float  # the command line's one reading of a number
+
     try:
-        value = float(text)
-    except ValueError:
+        value = finite_float(text)
+    except argparse.ArgumentTypeError:
         value = math.nan
-    if not (math.isfinite(value) and value > 0):
+    if not value > 0:
         raise argparse.ArgumentTypeError(
             f"must be a positive number of seconds, got {text!r}"
         )

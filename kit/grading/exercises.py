@@ -151,9 +151,11 @@ def stub_targets(path: Path | None) -> dict[str, str]:
     >>> stub_targets(_ROOT / "lessons/00_kit_and_paper/exercise.py")
     {'certainty': 'kit.equations:certainty'}
     """
+    if path is None:
+        return {}
     try:
         tree = ast.parse(Path(path).read_text(encoding="utf-8"))
-    except (OSError, SyntaxError, ValueError, TypeError):
+    except (OSError, SyntaxError, ValueError):
         return {}
     out = {}
     for node in tree.body:
@@ -192,9 +194,12 @@ def copied_source(path: Path, targets: dict[str, str]) -> list[str]:
     for name, target in targets.items():
         try:
             src = textwrap.dedent(inspect.getsource(resolve(target)))
-            body = ast.parse(src).body[0].body
+            node = ast.parse(src).body[0]
         except (ImportError, AttributeError, OSError, TypeError, SyntaxError):
             continue
+        if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            continue
+        body = node.body
         if body and isinstance(body[0], ast.Expr):  # leave out the docstring
             body = body[1:]
         code = _squeeze("\n".join(ast.unparse(n) for n in body))

@@ -17,6 +17,7 @@ plugin writes its records), ``KIT_LIMITS`` (the worker's limits, JSON),
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -24,8 +25,11 @@ import shutil
 import signal
 import tempfile
 import threading
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any, TextIO
 
 import pytest
 
@@ -45,11 +49,14 @@ from kit.grading.exercises import (
 )
 from kit.grading.report import score_lines
 
+if TYPE_CHECKING:
+    from kit.grading.remote import RemoteExercise, Session
+
 #: Characters of a test's output kept in its record.
 OUTPUT_EXCERPT = 2000
 
 
-def pytest_addoption(parser):
+def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("kit", "kit lessons grading")
     group.addoption(
         "--kit-timeout",
@@ -59,7 +66,7 @@ def pytest_addoption(parser):
     )
 
 
-def pytest_configure(config):
+def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "points(n): points a lesson test is worth")
     try:
         from hypothesis import HealthCheck, Phase, settings
@@ -92,40 +99,51 @@ def _grading_profile() -> None:
 class _State:
     timeout: float
     records: list[dict] = field(default_factory=list)
-    out: object = None
-    session: object = None
+    out: TextIO | None = None
+    session: Session | None = None
     copy: Path | None = None
     tmp: str | None = None
-    lessons: set = field(default_factory=set)
-    warned: set = field(default_factory=set)
+    lessons: set[Path] = field(default_factory=set)
+    warned: set[str] = field(default_factory=set)
 
 
 _STATE = pytest.StashKey[_State]()
 _RECORD = pytest.StashKey[dict]()
 
 
-def _timeout(config) -> float:
+def _timeout(config: pytest.Config) -> float:
     value = config.getoption("--kit-timeout")
     if value is None:
-        value = float(os.environ.get("KIT_TIMEOUT", DEFAULT_TIMEOUT))
-    return value
+        return float(os.environ.get("KIT_TIMEOUT", DEFAULT_TIMEOUT))
+    return float(value)
 
 
-def _id(item) -> str:
+def _id(item: pytest.Item) -> str:
     """The test's path and name (with its class, if any): an argument for pytest."""
     return "::".join([str(item.path), *item.nodeid.split("::")[1:]])
 
 
-def _lesson_of(item) -> str:
+def _lesson_of(item: pytest.Item) -> str:
     return Path(item.path).parent.name
 
 
-def _points_of(item) -> int:
+def _points_of(item: pytest.Item) -> int:
     mark = item.get_closest_marker("points")
     return int(mark.args[0]) if mark and mark.args else 1
 
 
-def _write(config, record: dict) -> None:
+def _item_record(item: pytest.Item) -> dict[str, Any]:
+    """A test as the records name it: its id, lesson, name and points."""
+    return {
+        "type": "item",
+        "id": _id(item),
+        "lesson": _lesson_of(item),
+        "name": item.name,
+        "max": _points_of(item),
+    }
+
+
+def _write(config: pytest.Config, record: dict) -> None:
     state = config.stash[_STATE]
     path = os.environ.get("KIT_RESULTS")
     if not path:
@@ -136,29 +154,20 @@ def _write(config, record: dict) -> None:
     state.out.flush()
 
 
-def pytest_collection_finish(session):
+def pytest_collection_finish(session: pytest.Session) -> None:
     # Again after collection: a conftest met on the way may have loaded its own.
     _grading_profile()
     state = session.config.stash[_STATE]
     for item in session.items:
         state.lessons.add(Path(item.path).parent)
-        _write(
-            session.config,
-            {
-                "type": "item",
-                "id": _id(item),
-                "lesson": _lesson_of(item),
-                "name": item.name,
-                "max": _points_of(item),
-            },
-        )
+        _write(session.config, _item_record(item))
 
 
 def _lessons_dir(lesson_dir: Path) -> Path:
     return Path(os.environ.get("KIT_LESSONS") or lesson_dir.parent)
 
 
-def _session(config, lesson_dir: Path):
+def _session(config: pytest.Config, lesson_dir: Path) -> Session:
     """The student's worker, started on first use, over a copy of their folder."""
     from kit.grading.remote import Session
     from kit.grading.sandbox import Limits, Worker
@@ -172,7 +181,7 @@ def _session(config, lesson_dir: Path):
     state.tmp = tempfile.mkdtemp(prefix="kit-submission-")
     state.copy = copy_submission(src, Path(state.tmp) / "copy")
     limits = Limits(**json.loads(os.environ.get("KIT_LIMITS") or "{}"))
-    preload = set()
+    preload: set[str] = set()
     for d in state.lessons:
         for target in _targets(d).values():
             preload.add(target.partition(":")[0])
@@ -201,13 +210,14 @@ def _targets(lesson_dir: Path) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def ex(request):
+def ex(request: pytest.FixtureRequest) -> RemoteExercise:
     """The student's exercise of this test's lesson (the kit's reference with
     ``KIT_GRADE=reference``), its functions running in the student's worker."""
     lesson_dir = Path(request.path).parent
     state = request.config.stash[_STATE]
     session = _session(request.config, lesson_dir)
     targets = _targets(lesson_dir)
+    assert state.copy is not None  # _session made it
     path = find_exercise(state.copy, lesson_dir.name)
     rel = None if path is None else path.relative_to(state.copy).as_posix()
     if (
@@ -236,73 +246,66 @@ def _can_alarm() -> bool:
     )
 
 
-def _alarm(seconds: float):
-    def on_alarm(signum, frame):
+@contextlib.contextmanager
+def _time_limit(seconds: float) -> Iterator[None]:
+    """Raise :class:`GradeTimeout` in the block after ``seconds`` (a
+    ``SIGALRM`` timer, where this is the main thread)."""
+
+    def on_alarm(signum: int, frame: FrameType | None) -> None:
         raise GradeTimeout(seconds)
 
     if not (_can_alarm() and seconds > 0):
-        return None
+        yield
+        return
     previous = signal.signal(signal.SIGALRM, on_alarm)
     signal.setitimer(signal.ITIMER_REAL, seconds)
-    return previous
-
-
-def _disarm(previous) -> None:
-    if previous is not None:
+    try:
+        yield
+    finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_protocol(item, nextitem):
+def pytest_runtest_protocol(
+    item: pytest.Item, nextitem: pytest.Item | None
+) -> Generator[None, object, object]:
     state = item.config.stash[_STATE]
     _write(item.config, {"type": "start", "id": _id(item)})
     if state.session is not None:
         state.session.test = _id(item)
     mark = _output_mark(state)
-    item.stash[_RECORD] = {
-        "type": "test",
-        "id": _id(item),
-        "lesson": _lesson_of(item),
-        "name": item.name,
-        "max": _points_of(item),
-        "passed": True,
-        "message": "",
-    }
+    item.stash[_RECORD] = dict(_item_record(item), type="test", passed=True, message="")
     try:
         return (yield)
     finally:
         _finish(item, mark)
 
 
-def _output_mark(state) -> tuple[int, int]:
+def _output_mark(state: _State) -> tuple[int, int]:
     w = getattr(state.session, "worker", None)
     return (id(w), len(w.output)) if w is not None else (0, 0)
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_setup(item):
+def pytest_runtest_setup(item: pytest.Item) -> Generator[None, None, None]:
     state = item.config.stash[_STATE]
     if state.session is not None:
         state.session.test = _id(item)
-    previous = _alarm(state.timeout)
-    try:
+    with _time_limit(state.timeout):
         return (yield)
-    finally:
-        _disarm(previous)
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_call(item):
-    previous = _alarm(item.config.stash[_STATE].timeout)
-    try:
+def pytest_runtest_call(item: pytest.Item) -> Generator[None, None, None]:
+    with _time_limit(item.config.stash[_STATE].timeout):
         return (yield)
-    finally:
-        _disarm(previous)
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_makereport(item, call):
+def pytest_runtest_makereport(
+    item: pytest.Item, call: pytest.CallInfo[None]
+) -> Generator[None, pytest.TestReport, pytest.TestReport]:
     report = yield
     record = item.stash.get(_RECORD, None)
     if record is not None and report.failed and record["passed"]:
@@ -319,7 +322,7 @@ def pytest_runtest_makereport(item, call):
     return report
 
 
-def _finish(item, mark) -> None:
+def _finish(item: pytest.Item, mark: tuple[int, int]) -> None:
     record = item.stash.get(_RECORD, None)
     if record is None:
         return
@@ -339,7 +342,11 @@ def _printable(text: str) -> str:
     return "".join(c if c.isprintable() or c in "\n\t" else "?" for c in text)
 
 
-def pytest_terminal_summary(terminalreporter, exitstatus, config):
+def pytest_terminal_summary(
+    terminalreporter: pytest.TerminalReporter,
+    exitstatus: int,
+    config: pytest.Config,
+) -> None:
     records = config.stash[_STATE].records
     if not records:
         return
@@ -348,7 +355,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
         terminalreporter.write_line(line)
 
 
-def pytest_unconfigure(config):
+def pytest_unconfigure(config: pytest.Config) -> None:
     state = config.stash.get(_STATE, None)
     if state is None:
         return

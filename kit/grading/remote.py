@@ -16,6 +16,7 @@ from __future__ import annotations
 import builtins
 import inspect
 import time
+from typing import TypedDict
 
 import numpy as np
 
@@ -24,10 +25,19 @@ from kit.grading.checks import (
     ExerciseError,
     GradeFailure,
     GradeTimeout,
+    Origin,
     StudentExit,
     WorkerDied,
 )
 from kit.grading.sandbox import Worker
+
+
+class LessonSpec(TypedDict):
+    """What the worker needs to load a lesson's exercise (a ``load`` command)."""
+
+    path: str  # the exercise file, relative to the student's folder
+    targets: dict[str, str]  # the kit functions it may not call, by function
+    missing: str  # the message for a file that is not there
 
 
 class Session:
@@ -37,26 +47,31 @@ class Session:
         self.worker = worker
         self.timeout = timeout
         self.test: str | None = None
-        self.failed: dict[tuple, BaseException] = {}
-        self.lessons: dict[str, dict] = {}
+        #: What a call that ended the worker raised, by (test, lesson, function).
+        self.failed: dict[tuple[str | None, str, str], BaseException] = {}
+        self.lessons: dict[str, LessonSpec] = {}
 
     def close(self) -> None:
+        """Stop the student's worker."""
         self.worker.stop()
 
     def _limit(self) -> float:
         """Seconds a reply may take: the test's limit and a little more."""
         return self.timeout + 2.0
 
-    def exercise(self, lesson: str, path: str | None, targets: dict, missing: str):
+    def exercise(
+        self, lesson: str, path: str | None, targets: dict[str, str], missing: str
+    ) -> RemoteExercise:
         """The proxy of ``lesson``'s exercise (:class:`ExerciseError` if the
         file is missing or cannot be imported)."""
-        self.lessons[lesson] = {"path": path, "targets": targets, "missing": missing}
         if path is None:
+            self.lessons.pop(lesson, None)
             raise ExerciseError(missing)
+        self.lessons[lesson] = {"path": path, "targets": targets, "missing": missing}
         functions = self._load(lesson)
         return RemoteExercise(self, lesson, functions, targets)
 
-    def _load(self, lesson: str) -> dict:
+    def _load(self, lesson: str) -> dict[str, object]:
         spec = self.lessons[lesson]
         w = self.worker
         if w.lesson is not None and w.alive():
@@ -85,7 +100,14 @@ class Session:
         what = reply.get("exited") if isinstance(reply, dict) else "a broken reply"
         raise ExerciseError(f"importing {name} ended the worker: it {what}")
 
-    def call(self, lesson: str, name: str, args: tuple, kwargs: dict):
+    def call(
+        self,
+        lesson: str,
+        name: str,
+        args: tuple[object, ...],
+        kwargs: dict[str, object],
+    ) -> object:
+        """Run the student's function ``name`` of ``lesson`` in the worker."""
         key = (self.test, lesson, name)
         if key in self.failed:  # it ended the worker in this test already
             raise self.failed[key]
@@ -98,17 +120,16 @@ class Session:
                 self._limit(),
             )
         except (GradeTimeout, TimeoutError):
-            exc = GradeTimeout(self.timeout)
-            exc.__kit_function__ = name
-            self.failed[key] = exc
-            raise exc from None
+            late = Origin(function=name).mark(GradeTimeout(self.timeout))
+            self.failed[key] = late
+            raise late from None
         except (EOFError, OSError, wire.WireError) as err:
-            exc = WorkerDied(
+            died = WorkerDied(
                 f"{name}() ended the grading worker ({type(err).__name__}): it must "
                 "return a value, not end the process (os._exit, a signal, a crash)"
             )
-            self.failed[key] = exc
-            raise exc from None
+            self.failed[key] = died
+            raise died from None
         if not isinstance(reply, dict):
             w.stop()
             raise WorkerDied(f"{name}() sent the grader a broken reply")
@@ -139,13 +160,19 @@ class MissingFunction(ExerciseError, AttributeError):
 class RemoteExercise:
     """A student's exercise module: its functions, as :class:`RemoteFunction`."""
 
-    def __init__(self, session: Session, lesson: str, functions: dict, targets: dict):
+    def __init__(
+        self,
+        session: Session,
+        lesson: str,
+        functions: dict[str, object],
+        targets: dict[str, str],
+    ):
         self._session = session
         self._lesson = lesson
         self._functions = functions
         self._targets = targets
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str) -> RemoteFunction:
         if name.startswith("__") or name not in self._functions:
             if name.startswith("__"):
                 raise AttributeError(name)
@@ -160,43 +187,51 @@ class RemoteExercise:
             self._targets.get(name),
         )
 
-    def __dir__(self):
+    def __dir__(self) -> list[str]:
         return sorted(self._functions)
 
 
 class _Shown:
     """A default value that could not cross: equal to nothing."""
 
-    def __init__(self, text):
+    def __init__(self, text: object):
         self.text = str(text)[:60]
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return self.text
 
 
 class RemoteFunction:
     """One of the student's functions; calling it runs it in the worker."""
 
-    def __init__(self, session, lesson, name, params, target):
+    def __init__(
+        self,
+        session: Session,
+        lesson: str,
+        name: str,
+        params: object,
+        target: str | None,
+    ):
         self._session, self._lesson = session, lesson
         self.__name__ = self.__qualname__ = name
         self.__kit_reference__ = target
         self.__signature__ = _signature(params)
 
-    def __call__(self, *args, **kwargs):
+    def __call__(self, *args: object, **kwargs: object) -> object:
         return self._session.call(self._lesson, self.__name__, args, kwargs)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<the student's {self.__name__}>"
 
 
-def _signature(params) -> inspect.Signature | None:
+def _signature(params: object) -> inspect.Signature | None:
+    """The signature :func:`kit.grading.worker._signature` sent, or None."""
     if not isinstance(params, list):
         return None
     try:
         out = []
         for name, kind, empty, shown in params:
-            default = inspect.Parameter.empty
+            default: object = inspect.Parameter.empty
             if not empty:
                 default = shown["value"] if "value" in shown else _Shown(shown["repr"])
             out.append(
@@ -209,7 +244,7 @@ def _signature(params) -> inspect.Signature | None:
         return None
 
 
-def _builtin_class(names) -> type[BaseException]:
+def _builtin_class(names: object) -> type[Exception]:
     for n in names if isinstance(names, list) else []:
         cls = getattr(builtins, str(n), None)
         if (
@@ -221,13 +256,14 @@ def _builtin_class(names) -> type[BaseException]:
     return Exception
 
 
-def _rebuild(info: dict, name: str) -> BaseException:
+def _rebuild(info: dict[str, object], name: str) -> BaseException:
     message = str(info.get("message", ""))[:500]
     kind = str(info.get("type", "Exception"))
     if kind == "WireError":
         return GradeFailure(
             f"{name}() returned a value the grader cannot take: {message}"
         )
+    exc: Exception
     if kind == "SystemExit":
         exc = StudentExit(message)
     else:
@@ -236,21 +272,19 @@ def _rebuild(info: dict, name: str) -> BaseException:
             exc = cls(message)
         except Exception:  # noqa: BLE001 - a class that takes other arguments
             exc = Exception(message)
-    where = info.get("where")
-    if (
-        isinstance(where, list)
-        and len(where) == 2
-        and all(isinstance(w, str) for w in where)
-    ):
-        exc.__kit_where__ = (where[0][:80], where[1][:120])
-    else:
-        exc.__kit_where__ = (name, "")
-    if kind != exc.__class__.__name__ and kind != "SystemExit":
-        exc.__kit_type__ = kind
-    return exc
+    sent = info.get("where")
+    where = (name, "")
+    if isinstance(sent, list) and len(sent) == 2:
+        function, line = sent
+        if isinstance(function, str) and isinstance(line, str):
+            where = (function[:80], line[:120])
+    shown = kind if kind not in (exc.__class__.__name__, "SystemExit") else None
+    return Origin(where=where, kind=shown).mark(exc)
 
 
-def _copy_back(args: tuple, kwargs: dict, changed) -> None:
+def _copy_back(
+    args: tuple[object, ...], kwargs: dict[str, object], changed: object
+) -> None:
     """Changes the student's function made to its arguments, made here too."""
     if not isinstance(changed, list):
         return

@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import secrets
-import signal
 import subprocess
 import sys
 import tempfile
@@ -31,7 +30,7 @@ from kit.errors import KitError
 from kit.grading.checks import DEFAULT_TIMEOUT
 from kit.grading.exercises import find_lessons, find_lessons_dir, lesson_number
 from kit.grading.report import Grades
-from kit.grading.sandbox import Limits, bwrap_problem, sandbox_status
+from kit.grading.sandbox import Limits, bwrap_problem, kill_group, sandbox_status
 
 #: Extra seconds past a test's own limit before its process is stopped from outside.
 GRACE = 5.0
@@ -45,7 +44,16 @@ _MESSAGE = 500
 DEFAULT_LIMITS = Limits()
 
 
-def _env(submission, lessons_dir, results, reference_mode, limits, sandbox):
+def _env(
+    submission: Path | None,
+    lessons_dir: Path,
+    results: Path,
+    reference_mode: bool,
+    limits: Limits,
+    sandbox: bool,
+) -> dict[str, str]:
+    """The environment of a grader's pytest process (:mod:`kit.grading.plugin`
+    reads it)."""
     env = dict(os.environ)
     for key in ("KIT_GRADE", "KIT_SUBMISSION", "KIT_RESULTS", "KIT_SANDBOX"):
         env.pop(key, None)
@@ -90,7 +98,7 @@ def _pytest_command(
     return cmd
 
 
-def _valid(r) -> bool:
+def _valid(r: object) -> bool:
     if not isinstance(r, dict) or not isinstance(r.get("id"), str):
         return False
     kind = r.get("type")
@@ -110,7 +118,8 @@ def read_records(path: Path) -> tuple[list[dict], int]:
     """The valid records of a results file, and how many lines were not."""
     if not path.is_file():
         return [], 0
-    out, bad = [], 0
+    out: list[dict] = []
+    bad = 0
     with open(path, "rb") as f:
         data = f.read(64 * 2**20)
     for line in data.decode("utf-8", errors="replace").splitlines():
@@ -126,14 +135,9 @@ def read_records(path: Path) -> tuple[list[dict], int]:
     return out, bad
 
 
-def _kill(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError, AttributeError):
-        proc.kill()
-
-
-def _watch(proc, results: Path, timeout: float, deadline: float) -> bool:
+def _watch(
+    proc: subprocess.Popen[bytes], results: Path, timeout: float, deadline: float
+) -> bool:
     """Wait for ``proc``; stop it if a test runs far past its time limit or
     the student's time is up.  True if it was stopped for the latter."""
     started = time.monotonic()
@@ -151,14 +155,23 @@ def _watch(proc, results: Path, timeout: float, deadline: float) -> bool:
         stuck = current is not None and now - since > timeout + GRACE
         never = size <= 0 and now - started > COLLECT_LIMIT
         if stuck or never or now > deadline:
-            _kill(proc)
-            proc.wait()
+            kill_group(proc)
             return now > deadline
     return False
 
 
 def _zero(item: dict, message: str) -> dict:
     return dict(item, type="test", passed=False, points=0, message=message)
+
+
+def _items(records: list[dict], lessons_dir: Path, output: str) -> dict[str, dict]:
+    """The graders' tests by id, from the records of a run (:class:`KitError`
+    with the end of the run's ``output`` if it found none)."""
+    items = {r["id"]: r for r in records if r["type"] == "item"}
+    if not items:
+        tail = output[-2000:]
+        raise KitError(f"the graders in {lessons_dir} could not run:\n{tail}")
+    return items
 
 
 def collect(
@@ -179,11 +192,9 @@ def collect(
             timeout=COLLECT_LIMIT,
         )
         records, _ = read_records(results)
-    items = {r["id"]: r for r in records if r["type"] == "item"}
-    if not items:
-        tail = (proc.stdout + proc.stderr).decode(errors="replace")[-2000:]
-        raise KitError(f"the graders in {lessons_dir} could not run:\n{tail}")
-    return items
+    return _items(
+        records, lessons_dir, (proc.stdout + proc.stderr).decode(errors="replace")
+    )
 
 
 def run_graders(
@@ -229,25 +240,21 @@ def run_graders(
             env = _env(
                 submission, lessons_dir, results, reference_mode, limits, sandbox
             )
-            with open(log, "w", encoding="utf-8") as out:
+            with open(log, "w", encoding="utf-8") as log_file:
                 proc = subprocess.Popen(
                     _pytest_command(lessons_dir, args, timeout),
                     cwd=tmp,
                     env=env,
                     stdin=subprocess.DEVNULL,
-                    stdout=out,
+                    stdout=log_file,
                     stderr=subprocess.STDOUT,
                     start_new_session=True,
                 )
                 stopped_for_time = _watch(proc, results, timeout, deadline)
             records, bad = read_records(results)
             if own_items and attempt == 0:
-                items = {r["id"]: r for r in records if r["type"] == "item"}
-                if not items:
-                    tail = log.read_text(encoding="utf-8", errors="replace")[-2000:]
-                    raise KitError(
-                        f"the graders in {lessons_dir} could not run:\n{tail}"
-                    )
+                output = log.read_text(encoding="utf-8", errors="replace")
+                items = _items(records, lessons_dir, output)
             for r in records:
                 if r["type"] == "test" and r["id"] in items:
                     done[r["id"]] = _accept(items[r["id"]], r)
@@ -402,7 +409,9 @@ def grade(
     names = {num: d.name for num, d in chosen.items()}
     items = collect(lessons_dir, targets, timeout)
     for r in items.values():
-        r["lesson"] = names.get(lesson_number(r["lesson"]), r["lesson"])
+        num = lesson_number(r["lesson"])
+        if num in names:
+            r["lesson"] = names[num]
 
     def one(student: Path) -> list[dict]:
         try:

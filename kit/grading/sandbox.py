@@ -24,6 +24,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -60,11 +61,18 @@ class Limits:
 
 
 @functools.cache
+def _bwrap() -> str | None:
+    """The ``bwrap`` program, found once: the one :func:`bwrap_problem` tried
+    is the one every worker runs."""
+    return shutil.which("bwrap")
+
+
+@functools.cache
 def bwrap_problem() -> str | None:
     """Why bubblewrap cannot sandbox here, or None when it can."""
     if not sys.platform.startswith("linux"):
         return f"bubblewrap is Linux only (this is {sys.platform})"
-    exe = shutil.which("bwrap")
+    exe = _bwrap()
     if exe is None:
         return "bwrap is not installed (Debian/Ubuntu: apt-get install bubblewrap)"
     try:
@@ -160,6 +168,20 @@ def _env(sandboxed: bool, root: str) -> dict[str, str]:
     return env
 
 
+def kill_group(proc: subprocess.Popen[bytes]) -> None:
+    """Kill ``proc`` and its process group (everything it started in its own
+    session), and wait for it."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError, AttributeError):  # no killpg
+        pass
+    try:
+        proc.kill()
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
 class Worker:
     """A student's sandboxed worker, seen from the grader.
 
@@ -175,34 +197,40 @@ class Worker:
         limits: Limits | None = None,
         sandbox: bool = True,
         reference: bool = False,
-        preload: list[str] = (),
+        preload: Sequence[str] = (),
     ):
         self.submission = Path(submission)
         self.limits = limits or Limits()
         self.sandboxed = sandbox and bwrap_problem() is None
         self.reference = reference
         self.preload = list(preload)
-        self.proc: subprocess.Popen | None = None
+        self.proc: subprocess.Popen[bytes] | None = None
         self.lesson: str | None = None
         self.output = bytearray()
         self.output_lost = 0
         self._reader: threading.Thread | None = None
+        self.cmd = self.rep = -1  # the pipes' descriptors, while it runs
 
     @property
     def root(self) -> str:
+        """The student's folder as the worker sees it."""
         return "/submission" if self.sandboxed else str(self.submission)
 
     # --- the process ------------------------------------------------------------
 
     def start(self) -> None:
+        """Start the worker and wait until it is ready (``RuntimeError`` if not)."""
+        exe = _bwrap() if self.sandboxed else None
+        if self.sandboxed and exe is None:
+            raise RuntimeError("bwrap is gone: the grading worker cannot start")
         cmd_r, cmd_w = os.pipe()
         rep_r, rep_w = os.pipe()
         out_r, out_w = os.pipe()
         python = [sys.executable, "-I", "-m", "kit.grading.worker", str(cmd_r)]
         python.append(str(rep_w))
-        if self.sandboxed:
+        if exe is not None:
             # bwrap passes the pipes' file descriptors on (their numbers in argv).
-            argv = [shutil.which("bwrap"), *_bwrap_args(self.limits, self.submission)]
+            argv = [exe, *_bwrap_args(self.limits, self.submission)]
             env = _env(True, self.root)
             for k, v in env.items():
                 argv += ["--setenv", k, v]
@@ -227,7 +255,7 @@ class Worker:
         self.lesson = None
         self._reader = threading.Thread(target=self._drain, args=(out_r,), daemon=True)
         self._reader.start()
-        config = {
+        config: wire.Config = {
             "root": self.root,
             "src": "/.src" if self.sandboxed else None,
             "uid": UID_BASE + os.getpid()
@@ -269,6 +297,7 @@ class Worker:
         os.close(fd)
 
     def alive(self) -> bool:
+        """Whether the worker process is running."""
         return self.proc is not None and self.proc.poll() is None
 
     def stop(self) -> None:
@@ -282,24 +311,16 @@ class Worker:
                 os.close(fd)
             except OSError:
                 pass
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        try:
-            proc.kill()
-        except ProcessLookupError:
-            pass
-        proc.wait()
+        kill_group(proc)
         if self._reader is not None:
             self._reader.join(timeout=1.0)
 
     # --- messages ---------------------------------------------------------------
 
-    def _recv(self, deadline: float | None = None):
+    def _recv(self, deadline: float | None = None) -> object:
         return wire.recv(self.rep, deadline)
 
-    def request(self, msg: dict, timeout: float | None = None):
+    def request(self, msg: dict[str, object], timeout: float | None = None) -> object:
         """Send ``msg`` and return the reply within ``timeout`` seconds (of
         the worker's time: starting it does not count); on any failure (a
         time limit, the worker gone, a broken reply) stop it and raise."""

@@ -26,6 +26,8 @@ import os
 import select
 import struct
 import time
+from collections.abc import Callable
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -39,36 +41,62 @@ _BITGENS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
 _KINDS = "biufcSU"
 
 
+class Config(TypedDict):
+    """The first message to a worker, its set-up (:mod:`kit.grading.worker`)."""
+
+    root: str  # the student's writable folder, the worker's current one
+    src: str | None  # the read-only copy to fill ``root`` from (sandbox only)
+    uid: int | None  # the unprivileged user to become (grader run as root)
+    limits: dict[str, float]  # :class:`kit.grading.sandbox.Limits` as a dict
+    preload: list[str]  # modules to import before any student code
+    reference: bool  # KIT_GRADE=reference: the stubs give the kit's functions
+
+
 class WireError(ValueError):
     """A value that cannot cross, or a message that is not one."""
 
 
-def _kit_type_name(obj) -> str | None:
+def _budget() -> Callable[[int], None]:
+    """A guard that counts the items of one message as they are encoded or
+    decoded, and fails past :data:`MAX_DEPTH` or :data:`MAX_ITEMS`."""
+    count = 0
+
+    def tick(depth: int) -> None:
+        nonlocal count
+        count += 1
+        if depth > MAX_DEPTH or count > MAX_ITEMS:
+            raise WireError("the value is nested too deeply or holds too many items")
+
+    return tick
+
+
+def _kit_type_name(obj: object) -> str | None:
     name = f"{type(obj).__module__}:{type(obj).__qualname__}"
     return name if name in KIT_TYPES else None
 
 
-def _kit_type(name: str):
+def _kit_type(name: str) -> type[object]:
     from kit.grading.checks import resolve
 
     if name not in KIT_TYPES:
         raise WireError(f"{name} may not cross")
-    return resolve(name)
+    cls = resolve(name)
+    if not isinstance(cls, type):
+        raise WireError(f"{name} is not a class")
+    return cls
 
 
-def _describe(x) -> str:
+def _describe(x: object) -> str:
     return f"a {type(x).__module__}.{type(x).__qualname__}"
 
 
-def encode(obj) -> bytes:
+def encode(obj: object) -> bytes:
     """``obj`` as one message (:class:`WireError` if it holds anything else)."""
     buffers: list[bytes] = []
-    count = [0]
+    tick = _budget()
 
-    def enc(x, depth):
-        count[0] += 1
-        if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
-            raise WireError("the value is nested too deeply or holds too many items")
+    def enc(x: object, depth: int) -> object:
+        tick(depth)
         if x is None or isinstance(x, (bool, str)):
             return x
         if type(x) is int:
@@ -91,7 +119,7 @@ def encode(obj) -> bytes:
             }
         if isinstance(x, (bytes, bytearray)):
             return {"$b": base64.b64encode(bytes(x)).decode()}
-        if type(x) in (list, tuple):
+        if type(x) is list or type(x) is tuple:  # not their subclasses
             items = [enc(v, depth + 1) for v in x]
             return items if type(x) is list else {"$t": items}
         if type(x) is dict:
@@ -120,8 +148,12 @@ def encode(obj) -> bytes:
     return body
 
 
-def decode(body: bytes):
-    """The value of one message (:class:`WireError` if it is not a valid one)."""
+def decode(body: bytes) -> object:
+    """The value of one message (:class:`WireError` if it is not a valid one).
+
+    Its type is whatever the other side sent: a caller checks it
+    (``isinstance``) before it relies on it.
+    """
     try:
         (n,) = struct.unpack(">I", body[:4])
         doc = json.loads(body[4 : 4 + n].decode())
@@ -129,7 +161,8 @@ def decode(body: bytes):
         value = doc["v"]
     except (struct.error, ValueError, KeyError, TypeError, RecursionError) as exc:
         raise WireError(f"not a message: {type(exc).__name__}") from None
-    offsets, at = [], 4 + n
+    offsets: list[tuple[int, int]] = []
+    at = 4 + n
     for s in sizes:
         if s < 0:
             raise WireError("not a message: a negative size")
@@ -137,12 +170,10 @@ def decode(body: bytes):
         at += s
     if at != len(body):
         raise WireError("not a message: its buffers do not add up")
-    count = [0]
+    tick = _budget()
 
-    def dec(x, depth):
-        count[0] += 1
-        if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
-            raise WireError("the value is nested too deeply or holds too many items")
+    def dec(x: object, depth: int) -> object:
+        tick(depth)
         if x is None or isinstance(x, (bool, int, float, str)):
             return x
         if isinstance(x, list):
@@ -210,19 +241,23 @@ def decode(body: bytes):
         raise WireError(f"not a message: {type(exc).__name__}") from None
 
 
-def _list(x) -> list:
+def _list(x: object) -> list[object]:
     if not isinstance(x, list):
         raise WireError("not a message: a list was expected")
     return x
 
 
-def _number(x) -> float:
-    if type(x) not in (int, float):
+def _number(x: object) -> float:
+    if type(x) is not int and type(x) is not float:
         raise WireError("not a message: a number was expected")
     return x
 
 
-def _array(x, offsets, body):
+def _array(
+    x: dict[str, Any], offsets: list[tuple[int, int]], body: bytes
+) -> np.ndarray | np.generic:
+    """The array an ``$nd`` item describes (``x`` is JSON as ``json.loads``
+    gives it: each field is checked here)."""
     try:
         dtype = np.dtype(str(x["dtype"]))
         shape = tuple(int(s) for s in x["shape"])
@@ -245,19 +280,20 @@ def _array(x, offsets, body):
 # --- Frames on file descriptors -------------------------------------------------
 
 
-def send(fd: int, obj) -> None:
+def send(fd: int, obj: object) -> None:
     """Write ``obj`` as one frame to the file descriptor ``fd``."""
     write_frame(fd, encode(obj))
 
 
 def write_frame(fd: int, body: bytes) -> None:
+    """Write the encoded message ``body`` as one frame to ``fd``."""
     data = memoryview(struct.pack(">Q", len(body)) + body)
     while data:
         n = os.write(fd, data)
         data = data[n:]
 
 
-def recv(fd: int, deadline: float | None = None):
+def recv(fd: int, deadline: float | None = None) -> object:
     """Read one frame from ``fd`` and decode it.
 
     Raises :class:`EOFError` if the other side closed it, :class:`WireError`
@@ -271,7 +307,8 @@ def recv(fd: int, deadline: float | None = None):
 
 
 def _read(fd: int, n: int, deadline: float | None) -> bytes:
-    chunks, left = [], n
+    chunks: list[bytes] = []
+    left = n
     while left:
         if deadline is not None:
             wait = deadline - time.monotonic()

@@ -34,6 +34,8 @@ import shutil
 import sys
 import traceback
 import types
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 
@@ -73,7 +75,7 @@ class CalledReference(BaseException):
     """A student's function called the kit function it re-implements."""
 
 
-def _setup(cfg: dict) -> None:
+def _setup(cfg: wire.Config) -> None:
     root, src = cfg["root"], cfg.get("src")
     if src:  # the sandbox: copy the read-only submission into the tmpfs
         shutil.copytree(src, root, symlinks=True, dirs_exist_ok=True)
@@ -108,20 +110,33 @@ def _setup(cfg: dict) -> None:
             pass
 
 
+def _command() -> object | None:
+    """The grader's next message, or None once the grader is gone (or sent a
+    frame that is not a message: it is not the grader then)."""
+    try:
+        return wire.recv(CMD)
+    except (EOFError, OSError, wire.WireError):
+        return None
+
+
 def main() -> None:
+    """The worker: set up from the first message, then one child per lesson."""
     global CMD, REPLY
     CMD, REPLY = int(sys.argv[1]), int(sys.argv[2])
-    cfg = wire.recv(CMD)
     try:
+        received = wire.recv(CMD)
+        if not isinstance(received, dict):
+            raise TypeError(f"the set-up is {type(received).__name__}, not a dict")
+        # The grader's own message (Worker.start), checked as it is used.
+        cfg = cast(wire.Config, received)
         _setup(cfg)
     except Exception as exc:  # noqa: BLE001
         wire.send(REPLY, {"error": f"the worker could not start: {exc!r}"})
         return
     wire.send(REPLY, {"ready": True})
     while True:
-        try:
-            msg = wire.recv(CMD)
-        except (EOFError, OSError, wire.WireError):
+        msg = _command()
+        if msg is None:
             os._exit(0)
         if not isinstance(msg, dict) or msg.get("op") != "load":
             continue
@@ -151,7 +166,7 @@ def _status(status: int) -> str:
 # --- One lesson, in a child ---------------------------------------------------------
 
 
-def _lesson(cfg: dict, msg: dict) -> None:
+def _lesson(cfg: wire.Config, msg: dict[str, Any]) -> None:
     cpu = cfg["limits"].get("cpu")
     if cpu:
         resource.setrlimit(resource.RLIMIT_CPU, (int(cpu), int(cpu) + 1))
@@ -164,17 +179,14 @@ def _lesson(cfg: dict, msg: dict) -> None:
     if module is None:
         return
     while True:
-        try:
-            cmd = wire.recv(CMD)
-        except (EOFError, OSError, wire.WireError):
-            return
+        cmd = _command()
         if not isinstance(cmd, dict) or cmd.get("op") != "call":
             return
         called.clear()
         _send(_call(cfg, module, cmd, called))
 
 
-def _send(reply: dict) -> None:
+def _send(reply: dict[str, object]) -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
@@ -189,12 +201,12 @@ def _send(reply: dict) -> None:
     wire.write_frame(REPLY, body)
 
 
-def _block(targets: dict, called: list) -> set[str]:
+def _block(targets: dict[str, str], called: list[str]) -> set[str]:
     """Make each target uncallable; the paths (and the names, but for a
     package's ``__init__``) of their modules' source and compiled files."""
     from kit.grading.checks import resolve
 
-    names = set()
+    names: set[str] = set()
     for target in set(targets.values()):
         try:
             obj = resolve(target)
@@ -212,7 +224,7 @@ def _block(targets: dict, called: list) -> set[str]:
                     names.add(os.path.basename(path))
         shown = target.replace(":", ".")
 
-        def blocked(_shown=shown):
+        def blocked(_shown: str = shown) -> None:
             called.append(_shown)
             raise CalledReference(_shown)
 
@@ -236,8 +248,8 @@ def _block(targets: dict, called: list) -> set[str]:
     return names
 
 
-def _audit(denied: set[str]):
-    def hook(event, args):
+def _audit(denied: set[str]) -> Callable[[str, tuple[Any, ...]], None]:
+    def hook(event: str, args: tuple[Any, ...]) -> None:
         if event == "open" and args and isinstance(args[0], (str, bytes)):
             path = os.fsdecode(args[0])
             if os.path.basename(path) in denied or os.path.realpath(path) in denied:
@@ -251,14 +263,18 @@ def _audit(denied: set[str]):
     return hook
 
 
-def _import(cfg: dict, msg: dict):
-    path = msg.get("path")
-    if not path:
+def _import(
+    cfg: wire.Config, msg: dict[str, Any]
+) -> tuple[dict[str, object], types.ModuleType | None]:
+    """The reply to a ``load`` command, and the student's module if it loaded."""
+    if not msg.get("path"):
         return {"error": msg.get("missing", "no exercise file")}, None
-    path = os.path.join(cfg["root"], path)
+    path = os.path.join(cfg["root"], str(msg["path"]))
     name = f"exercise_{msg.get('lesson', 'x')}"
     base = os.path.basename(path)
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:  # not a Python source file
+        return {"error": f"{base} is not a Python file (a name ending .py)"}, None
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     sys.path.insert(0, os.path.dirname(path))
@@ -280,7 +296,7 @@ def _import(cfg: dict, msg: dict):
         return {
             "error": f"importing {base} raised {type(exc).__name__}: {_text(exc)}{at}"
         }, None
-    functions = {}
+    functions: dict[str, object] = {}
     for k, v in vars(module).items():
         if k.startswith("__") or isinstance(v, type) or not callable(v):
             continue
@@ -288,14 +304,17 @@ def _import(cfg: dict, msg: dict):
     return {"loaded": functions}, module
 
 
-def _signature(fn):
+def _signature(fn: Callable[..., object]) -> list[list[object]] | None:
+    """``[name, kind, has no default, {"value": v} or {"repr": text}]`` for
+    each parameter (:func:`kit.grading.remote._signature` rebuilds it)."""
     try:
         sig = inspect.signature(fn)
     except (TypeError, ValueError):
         return None
-    out = []
+    out: list[list[object]] = []
     for p in sig.parameters.values():
         default = None if p.default is p.empty else p.default
+        shown: dict[str, object]
         try:
             wire.encode(default)
             shown = {"value": default}
@@ -312,7 +331,7 @@ def _text(exc: BaseException) -> str:
         return ""
 
 
-def _where(exc: BaseException, root: str):
+def _where(exc: BaseException, root: str) -> list[str] | None:
     """(function, 'file line N') of the innermost frame in the submission."""
     try:
         frames = traceback.StackSummary.extract(
@@ -329,7 +348,7 @@ def _where(exc: BaseException, root: str):
     return None
 
 
-def _snapshot(x):
+def _snapshot(x: object) -> object:
     """What to compare to see whether a call changed an argument in place."""
     if isinstance(x, np.ndarray):
         return x.tobytes(), x.shape, x.dtype.str
@@ -339,9 +358,28 @@ def _snapshot(x):
         return None
 
 
-def _call(cfg: dict, module, cmd: dict, called: list) -> dict:
-    name = cmd.get("name")
-    fn = getattr(module, str(name), None)
+def _raised(exc: BaseException, root: str) -> dict[str, object]:
+    """The reply for an exception of the student's (:func:`kit.grading.remote._rebuild`
+    makes it an exception again)."""
+    return {
+        "raised": {
+            "type": type(exc).__name__,
+            "mro": [c.__name__ for c in type(exc).__mro__],
+            "message": _text(exc),
+            "where": _where(exc, root),
+        }
+    }
+
+
+def _call(
+    cfg: wire.Config, module: types.ModuleType, cmd: dict[str, Any], called: list[str]
+) -> dict[str, object]:
+    """The reply to a ``call`` command: its result, or what it raised."""
+    name = str(cmd.get("name"))
+    fn = getattr(module, name, None)
+    if not callable(fn):  # the student's code deleted or replaced it meanwhile
+        gone = AttributeError(f"the exercise has no function {name} any more")
+        return _raised(gone, cfg["root"])
     args, kwargs = list(cmd.get("args", [])), dict(cmd.get("kwargs", {}))
     mutable = [
         (k, v, _snapshot(v))
@@ -353,14 +391,7 @@ def _call(cfg: dict, module, cmd: dict, called: list) -> dict:
     except BaseException as exc:  # noqa: BLE001
         if called:
             return {"called": called[0]}
-        return {
-            "raised": {
-                "type": type(exc).__name__,
-                "mro": [c.__name__ for c in type(exc).__mro__],
-                "message": _text(exc),
-                "where": _where(exc, cfg["root"]),
-            }
-        }
+        return _raised(exc, cfg["root"])
     if called:
         return {"called": called[0]}
     changed = [[k, v] for k, v, before in mutable if _snapshot(v) != before]
