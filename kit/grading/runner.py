@@ -30,7 +30,13 @@ from kit.errors import KitError
 from kit.grading.checks import DEFAULT_TIMEOUT
 from kit.grading.exercises import find_lessons, find_lessons_dir, lesson_number
 from kit.grading.report import Grades
-from kit.grading.sandbox import Limits, bwrap_problem, kill_group, sandbox_status
+from kit.grading.sandbox import (
+    PYTHON_ENV,
+    Limits,
+    bwrap_problem,
+    kill_group,
+    sandbox_status,
+)
 
 #: Extra seconds past a test's own limit before its process is stopped from outside.
 GRACE = 5.0
@@ -68,9 +74,7 @@ def _env(
         KIT_LESSONS=str(lessons_dir),
         KIT_RESULTS=str(results),
         KIT_LIMITS=json.dumps(asdict(limits)),
-        PYTHONDONTWRITEBYTECODE="1",
-        MPLBACKEND="Agg",
-        PYTHONHASHSEED="0",
+        **PYTHON_ENV,
     )
     return env
 
@@ -327,6 +331,9 @@ def check(
 ) -> list[dict]:
     """Grade one lesson's ``exercise.py`` (``kit check NN``), the same way
     ``kit grade`` does: in a sandboxed worker, over a copy of the lessons."""
+    # check() and grade() repeat run_graders' options one by one on purpose:
+    # the command line passes them as keywords, and each default is one of
+    # this module's constants, so no default is written twice.
     sandbox = _sandbox_choice(sandbox, require_sandbox)
     lessons_dir = find_lessons_dir(lessons_dir)
     chosen = _select(find_lessons(lessons_dir), [lesson])

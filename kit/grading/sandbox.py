@@ -38,6 +38,13 @@ OUTPUT_CAP = 64 * 1024
 UID_BASE = 1_000_000
 #: Seconds the worker may take to start (import NumPy and the kit).
 START_LIMIT = 60.0
+#: What every Python process of grading runs with (the graders' and the
+#: worker): no bytecode written, the same hashes, plots without a display.
+PYTHON_ENV = {
+    "PYTHONDONTWRITEBYTECODE": "1",
+    "PYTHONHASHSEED": "0",
+    "MPLBACKEND": "Agg",
+}
 
 
 @dataclass(frozen=True)
@@ -154,10 +161,8 @@ def _env(sandboxed: bool, root: str) -> dict[str, str]:
         "HOME": "/tmp" if sandboxed else root,
         "TMPDIR": "/tmp" if sandboxed else root,
         "LANG": "C.UTF-8",
-        "PYTHONDONTWRITEBYTECODE": "1",
-        "PYTHONHASHSEED": "0",
+        **PYTHON_ENV,
         "PYTHONNOUSERSITE": "1",
-        "MPLBACKEND": "Agg",
         "MPLCONFIGDIR": "/tmp" if sandboxed else root,
         "OPENBLAS_NUM_THREADS": "1",
         "OMP_NUM_THREADS": "1",
