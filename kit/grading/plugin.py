@@ -25,11 +25,11 @@ import shutil
 import signal
 import tempfile
 import threading
-from collections.abc import Generator, Iterator
+from collections.abc import Generator, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 import pytest
 
@@ -47,7 +47,7 @@ from kit.grading.exercises import (
     lesson_stub,
     stub_targets,
 )
-from kit.grading.report import score_lines
+from kit.grading.report import ItemRecord, TestRecord, score_lines
 
 if TYPE_CHECKING:
     from kit.grading.remote import RemoteExercise, Session
@@ -98,7 +98,7 @@ def _grading_profile() -> None:
 @dataclass
 class _State:
     timeout: float
-    records: list[dict] = field(default_factory=list)
+    records: list[TestRecord] = field(default_factory=list)
     out: TextIO | None = None
     session: Session | None = None
     copy: Path | None = None
@@ -108,7 +108,7 @@ class _State:
 
 
 _STATE = pytest.StashKey[_State]()
-_RECORD = pytest.StashKey[dict]()
+_RECORD = pytest.StashKey[TestRecord]()
 
 
 def _timeout(config: pytest.Config) -> float:
@@ -132,7 +132,7 @@ def _points_of(item: pytest.Item) -> int:
     return int(mark.args[0]) if mark and mark.args else 1
 
 
-def _item_record(item: pytest.Item) -> dict[str, Any]:
+def _item_record(item: pytest.Item) -> ItemRecord:
     """A test as the records name it: its id, lesson, name and points."""
     return {
         "type": "item",
@@ -143,7 +143,7 @@ def _item_record(item: pytest.Item) -> dict[str, Any]:
     }
 
 
-def _write(config: pytest.Config, record: dict) -> None:
+def _write(config: pytest.Config, record: Mapping[str, object]) -> None:
     state = config.stash[_STATE]
     path = os.environ.get("KIT_RESULTS")
     if not path:
@@ -275,7 +275,13 @@ def pytest_runtest_protocol(
     if state.session is not None:
         state.session.test = _id(item)
     mark = _output_mark(state)
-    item.stash[_RECORD] = dict(_item_record(item), type="test", passed=True, message="")
+    record: TestRecord = {
+        **_item_record(item),
+        "type": "test",
+        "passed": True,
+        "message": "",
+    }
+    item.stash[_RECORD] = record
     try:
         return (yield)
     finally:

@@ -17,6 +17,7 @@ import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, NotRequired, TypedDict
 
 from kit.errors import KitError
 from kit.grading.exercises import lesson_number
@@ -25,7 +26,65 @@ from kit.grading.exercises import lesson_number
 FEEDBACK_DIR, GRADESCOPE_DIR = "_feedback", "_gradescope"
 
 
-def scores(records: Iterable[dict]) -> dict[str, tuple[int, int]]:
+# --- The records (JSON lines) the plugin writes and the runner reads -------------
+
+
+class ItemRecord(TypedDict):
+    """A grader's test, as collected: its points come from here only."""
+
+    type: Literal["item"]
+    id: str  # the test's path and name, an argument for pytest
+    lesson: str
+    name: str
+    max: int
+
+
+class StartRecord(TypedDict):
+    """A test has started (the runner's watch sees which one is running)."""
+
+    type: Literal["start"]
+    id: str
+
+
+class Outcome(TypedDict):
+    """A test's outcome as a results file holds it: all the runner trusts of
+    it (:func:`kit.grading.runner.read_records` checks these fields)."""
+
+    type: Literal["test"]
+    id: str
+    passed: bool
+    message: str
+    output: NotRequired[object]
+
+
+class TestRecord(TypedDict):
+    """A test's result with the points the graders give it: what the plugin
+    writes, :func:`kit.grading.run_graders` returns and :class:`Grades` holds."""
+
+    type: Literal["test"]
+    id: str
+    lesson: str
+    name: str
+    max: int
+    passed: bool
+    message: str
+    points: NotRequired[int]  # set when the test has ended
+    output: NotRequired[str]
+
+
+class WarningRecord(TypedDict):
+    """Something the instructor should see (a copy of the kit's source)."""
+
+    type: Literal["warning"]
+    lesson: NotRequired[str]
+    message: str
+
+
+#: A line of a results file, once checked.
+Record = ItemRecord | StartRecord | Outcome | WarningRecord
+
+
+def scores(records: Iterable[TestRecord]) -> dict[str, tuple[int, int]]:
     """Points and maximum of each lesson, from test records.
 
     Examples
@@ -42,7 +101,7 @@ def scores(records: Iterable[dict]) -> dict[str, tuple[int, int]]:
     return {k: (v[0], v[1]) for k, v in sorted(out.items())}
 
 
-def score_lines(records: list[dict], verbose: bool = True) -> list[str]:
+def score_lines(records: list[TestRecord], verbose: bool = True) -> list[str]:
     """The lines that end a graded run: each test, then the scores."""
     lines = []
     by_lesson = scores(records)
@@ -95,7 +154,7 @@ class Grades:
 
     lessons: list[str]
     maxima: dict[str, int]
-    results: dict[str, list[dict]]
+    results: dict[str, list[TestRecord]]
     warnings: dict[str, list[str]] = field(default_factory=dict)
     sandbox: str = ""
 

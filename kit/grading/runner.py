@@ -23,13 +23,21 @@ from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
+from typing import TypeGuard
 
 import numpy as np
 
 from kit.errors import KitError
 from kit.grading.checks import DEFAULT_TIMEOUT
 from kit.grading.exercises import find_lessons, find_lessons_dir, lesson_number
-from kit.grading.report import Grades
+from kit.grading.report import (
+    Grades,
+    ItemRecord,
+    Outcome,
+    Record,
+    TestRecord,
+    WarningRecord,
+)
 from kit.grading.sandbox import (
     PYTHON_ENV,
     Limits,
@@ -102,7 +110,7 @@ def _pytest_command(
     return cmd
 
 
-def _valid(r: object) -> bool:
+def _valid(r: object) -> TypeGuard[Record]:
     if not isinstance(r, dict) or not isinstance(r.get("id"), str):
         return False
     kind = r.get("type")
@@ -115,14 +123,16 @@ def _valid(r: object) -> bool:
         )
     if kind == "test":
         return isinstance(r.get("passed"), bool) and isinstance(r.get("message"), str)
+    if kind == "warning":
+        return isinstance(r.get("message"), str)
     return kind == "start"
 
 
-def read_records(path: Path) -> tuple[list[dict], int]:
+def read_records(path: Path) -> tuple[list[Record], int]:
     """The valid records of a results file, and how many lines were not."""
     if not path.is_file():
         return [], 0
-    out: list[dict] = []
+    out: list[Record] = []
     bad = 0
     with open(path, "rb") as f:
         data = f.read(64 * 2**20)
@@ -132,7 +142,7 @@ def read_records(path: Path) -> tuple[list[dict], int]:
         except (json.JSONDecodeError, RecursionError, ValueError):
             bad += 1
             continue
-        if _valid(r) or (isinstance(r, dict) and r.get("type") == "warning"):
+        if _valid(r):
             out.append(r)
         else:
             bad += 1
@@ -164,11 +174,14 @@ def _watch(
     return False
 
 
-def _zero(item: dict, message: str) -> dict:
-    return dict(item, type="test", passed=False, points=0, message=message)
+def _zero(item: ItemRecord, message: str) -> TestRecord:
+    """A test that did not run, or did not end: no points."""
+    return {**item, "type": "test", "passed": False, "points": 0, "message": message}
 
 
-def _items(records: list[dict], lessons_dir: Path, output: str) -> dict[str, dict]:
+def _items(
+    records: list[Record], lessons_dir: Path, output: str
+) -> dict[str, ItemRecord]:
     """The graders' tests by id, from the records of a run (:class:`KitError`
     with the end of the run's ``output`` if it found none)."""
     items = {r["id"]: r for r in records if r["type"] == "item"}
@@ -180,7 +193,7 @@ def _items(records: list[dict], lessons_dir: Path, output: str) -> dict[str, dic
 
 def collect(
     lessons_dir: Path, targets: list[Path], timeout: float = DEFAULT_TIMEOUT
-) -> dict[str, dict]:
+) -> dict[str, ItemRecord]:
     """The graders' tests by id, each with its lesson, name and points, from
     the graders alone (no student code runs)."""
     lessons_dir = Path(lessons_dir).resolve()
@@ -211,8 +224,8 @@ def run_graders(
     limits: Limits = DEFAULT_LIMITS,
     sandbox: bool = True,
     student_timeout: float = STUDENT_TIMEOUT,
-    items: dict[str, dict] | None = None,
-) -> list[dict]:
+    items: dict[str, ItemRecord] | None = None,
+) -> list[TestRecord | WarningRecord]:
     """Run the graders ``targets`` (folders or files) for one student and
     return one record per test: ``lesson, name, points, max, passed, message``.
 
@@ -232,7 +245,7 @@ def run_graders(
     if items is None and not own_items:
         items = collect(lessons_dir, targets, timeout)
     items = items or {}
-    done: dict[str, dict] = {}
+    done: dict[str, TestRecord] = {}
     warnings: list[str] = []
     args = [str(t) for t in targets]
     deadline = time.monotonic() + student_timeout
@@ -263,7 +276,7 @@ def run_graders(
                 if r["type"] == "test" and r["id"] in items:
                     done[r["id"]] = _accept(items[r["id"]], r)
                 elif r["type"] == "warning":
-                    warnings.append(str(r.get("message", ""))[:_MESSAGE])
+                    warnings.append(r["message"][:_MESSAGE])
             starts = [r["id"] for r in records if r["type"] == "start"]
             if starts and starts[-1] in items and starts[-1] not in done:
                 done[starts[-1]] = _zero(
@@ -276,7 +289,7 @@ def run_graders(
             args = [i for i in items if i not in done]
             if not args or stopped_for_time:
                 break
-    out = []
+    out: list[TestRecord | WarningRecord] = []
     for i, item in items.items():
         why = "not run"
         if stopped_for_time:
@@ -289,14 +302,17 @@ def run_graders(
     return out
 
 
-def _accept(item: dict, r: dict) -> dict:
+def _accept(item: ItemRecord, r: Outcome) -> TestRecord:
     """A test's record, with the points the graders give it (never the record's)."""
     passed = r["passed"] is True
-    out = dict(item, type="test", passed=passed)
-    out["points"] = item["max"] if passed else 0
-    out["message"] = r["message"][:_MESSAGE]
-    out["output"] = str(r.get("output", ""))[:2000]
-    return out
+    return {
+        **item,
+        "type": "test",
+        "passed": passed,
+        "points": item["max"] if passed else 0,
+        "message": r["message"][:_MESSAGE],
+        "output": str(r.get("output", ""))[:2000],
+    }
 
 
 def _select(lessons: dict[str, Path], only: Iterable[str] | None) -> dict[str, Path]:
@@ -328,7 +344,7 @@ def check(
     limits: Limits = DEFAULT_LIMITS,
     sandbox: bool = True,
     require_sandbox: bool = False,
-) -> list[dict]:
+) -> list[TestRecord]:
     """Grade one lesson's ``exercise.py`` (``kit check NN``), the same way
     ``kit grade`` does: in a sandboxed worker, over a copy of the lessons."""
     # check() and grade() repeat run_graders' options one by one on purpose:
@@ -420,7 +436,7 @@ def grade(
         if num in names:
             r["lesson"] = names[num]
 
-    def one(student: Path) -> list[dict]:
+    def one(student: Path) -> list[TestRecord | WarningRecord]:
         try:
             records = run_graders(
                 lessons_dir,
@@ -438,7 +454,7 @@ def grade(
             ]
         return records
 
-    results: dict[str, list[dict]] = {}
+    results: dict[str, list[TestRecord]] = {}
     warnings: dict[str, list[str]] = {}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(one, s): s.name for s in students}
