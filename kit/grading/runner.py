@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import secrets
-import signal
 import subprocess
 import sys
 import tempfile
@@ -24,14 +23,28 @@ from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
+from typing import TypeGuard
 
 import numpy as np
 
 from kit.errors import KitError
 from kit.grading.checks import DEFAULT_TIMEOUT
 from kit.grading.exercises import find_lessons, find_lessons_dir, lesson_number
-from kit.grading.report import Grades
-from kit.grading.sandbox import Limits, bwrap_problem, sandbox_status
+from kit.grading.report import (
+    Grades,
+    ItemRecord,
+    Outcome,
+    Record,
+    TestRecord,
+    WarningRecord,
+)
+from kit.grading.sandbox import (
+    PYTHON_ENV,
+    Limits,
+    bwrap_problem,
+    kill_group,
+    sandbox_status,
+)
 
 #: Extra seconds past a test's own limit before its process is stopped from outside.
 GRACE = 5.0
@@ -45,7 +58,16 @@ _MESSAGE = 500
 DEFAULT_LIMITS = Limits()
 
 
-def _env(submission, lessons_dir, results, reference_mode, limits, sandbox):
+def _env(
+    submission: Path | None,
+    lessons_dir: Path,
+    results: Path,
+    reference_mode: bool,
+    limits: Limits,
+    sandbox: bool,
+) -> dict[str, str]:
+    """The environment of a grader's pytest process (:mod:`kit.grading.plugin`
+    reads it)."""
     env = dict(os.environ)
     for key in ("KIT_GRADE", "KIT_SUBMISSION", "KIT_RESULTS", "KIT_SANDBOX"):
         env.pop(key, None)
@@ -60,9 +82,7 @@ def _env(submission, lessons_dir, results, reference_mode, limits, sandbox):
         KIT_LESSONS=str(lessons_dir),
         KIT_RESULTS=str(results),
         KIT_LIMITS=json.dumps(asdict(limits)),
-        PYTHONDONTWRITEBYTECODE="1",
-        MPLBACKEND="Agg",
-        PYTHONHASHSEED="0",
+        **PYTHON_ENV,
     )
     return env
 
@@ -90,7 +110,7 @@ def _pytest_command(
     return cmd
 
 
-def _valid(r) -> bool:
+def _valid(r: object) -> TypeGuard[Record]:
     if not isinstance(r, dict) or not isinstance(r.get("id"), str):
         return False
     kind = r.get("type")
@@ -103,14 +123,17 @@ def _valid(r) -> bool:
         )
     if kind == "test":
         return isinstance(r.get("passed"), bool) and isinstance(r.get("message"), str)
+    if kind == "warning":
+        return isinstance(r.get("message"), str)
     return kind == "start"
 
 
-def read_records(path: Path) -> tuple[list[dict], int]:
+def read_records(path: Path) -> tuple[list[Record], int]:
     """The valid records of a results file, and how many lines were not."""
     if not path.is_file():
         return [], 0
-    out, bad = [], 0
+    out: list[Record] = []
+    bad = 0
     with open(path, "rb") as f:
         data = f.read(64 * 2**20)
     for line in data.decode("utf-8", errors="replace").splitlines():
@@ -119,21 +142,16 @@ def read_records(path: Path) -> tuple[list[dict], int]:
         except (json.JSONDecodeError, RecursionError, ValueError):
             bad += 1
             continue
-        if _valid(r) or (isinstance(r, dict) and r.get("type") == "warning"):
+        if _valid(r):
             out.append(r)
         else:
             bad += 1
     return out, bad
 
 
-def _kill(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError, AttributeError):
-        proc.kill()
-
-
-def _watch(proc, results: Path, timeout: float, deadline: float) -> bool:
+def _watch(
+    proc: subprocess.Popen[bytes], results: Path, timeout: float, deadline: float
+) -> bool:
     """Wait for ``proc``; stop it if a test runs far past its time limit or
     the student's time is up.  True if it was stopped for the latter."""
     started = time.monotonic()
@@ -151,19 +169,31 @@ def _watch(proc, results: Path, timeout: float, deadline: float) -> bool:
         stuck = current is not None and now - since > timeout + GRACE
         never = size <= 0 and now - started > COLLECT_LIMIT
         if stuck or never or now > deadline:
-            _kill(proc)
-            proc.wait()
+            kill_group(proc)
             return now > deadline
     return False
 
 
-def _zero(item: dict, message: str) -> dict:
-    return dict(item, type="test", passed=False, points=0, message=message)
+def _zero(item: ItemRecord, message: str) -> TestRecord:
+    """A test that did not run, or did not end: no points."""
+    return {**item, "type": "test", "passed": False, "points": 0, "message": message}
+
+
+def _items(
+    records: list[Record], lessons_dir: Path, output: str
+) -> dict[str, ItemRecord]:
+    """The graders' tests by id, from the records of a run (:class:`KitError`
+    with the end of the run's ``output`` if it found none)."""
+    items = {r["id"]: r for r in records if r["type"] == "item"}
+    if not items:
+        tail = output[-2000:]
+        raise KitError(f"the graders in {lessons_dir} could not run:\n{tail}")
+    return items
 
 
 def collect(
     lessons_dir: Path, targets: list[Path], timeout: float = DEFAULT_TIMEOUT
-) -> dict[str, dict]:
+) -> dict[str, ItemRecord]:
     """The graders' tests by id, each with its lesson, name and points, from
     the graders alone (no student code runs)."""
     lessons_dir = Path(lessons_dir).resolve()
@@ -179,11 +209,9 @@ def collect(
             timeout=COLLECT_LIMIT,
         )
         records, _ = read_records(results)
-    items = {r["id"]: r for r in records if r["type"] == "item"}
-    if not items:
-        tail = (proc.stdout + proc.stderr).decode(errors="replace")[-2000:]
-        raise KitError(f"the graders in {lessons_dir} could not run:\n{tail}")
-    return items
+    return _items(
+        records, lessons_dir, (proc.stdout + proc.stderr).decode(errors="replace")
+    )
 
 
 def run_graders(
@@ -196,8 +224,8 @@ def run_graders(
     limits: Limits = DEFAULT_LIMITS,
     sandbox: bool = True,
     student_timeout: float = STUDENT_TIMEOUT,
-    items: dict[str, dict] | None = None,
-) -> list[dict]:
+    items: dict[str, ItemRecord] | None = None,
+) -> list[TestRecord | WarningRecord]:
     """Run the graders ``targets`` (folders or files) for one student and
     return one record per test: ``lesson, name, points, max, passed, message``.
 
@@ -217,7 +245,7 @@ def run_graders(
     if items is None and not own_items:
         items = collect(lessons_dir, targets, timeout)
     items = items or {}
-    done: dict[str, dict] = {}
+    done: dict[str, TestRecord] = {}
     warnings: list[str] = []
     args = [str(t) for t in targets]
     deadline = time.monotonic() + student_timeout
@@ -229,30 +257,26 @@ def run_graders(
             env = _env(
                 submission, lessons_dir, results, reference_mode, limits, sandbox
             )
-            with open(log, "w", encoding="utf-8") as out:
+            with open(log, "w", encoding="utf-8") as log_file:
                 proc = subprocess.Popen(
                     _pytest_command(lessons_dir, args, timeout),
                     cwd=tmp,
                     env=env,
                     stdin=subprocess.DEVNULL,
-                    stdout=out,
+                    stdout=log_file,
                     stderr=subprocess.STDOUT,
                     start_new_session=True,
                 )
                 stopped_for_time = _watch(proc, results, timeout, deadline)
             records, bad = read_records(results)
             if own_items and attempt == 0:
-                items = {r["id"]: r for r in records if r["type"] == "item"}
-                if not items:
-                    tail = log.read_text(encoding="utf-8", errors="replace")[-2000:]
-                    raise KitError(
-                        f"the graders in {lessons_dir} could not run:\n{tail}"
-                    )
+                output = log.read_text(encoding="utf-8", errors="replace")
+                items = _items(records, lessons_dir, output)
             for r in records:
                 if r["type"] == "test" and r["id"] in items:
                     done[r["id"]] = _accept(items[r["id"]], r)
                 elif r["type"] == "warning":
-                    warnings.append(str(r.get("message", ""))[:_MESSAGE])
+                    warnings.append(r["message"][:_MESSAGE])
             starts = [r["id"] for r in records if r["type"] == "start"]
             if starts and starts[-1] in items and starts[-1] not in done:
                 done[starts[-1]] = _zero(
@@ -265,7 +289,7 @@ def run_graders(
             args = [i for i in items if i not in done]
             if not args or stopped_for_time:
                 break
-    out = []
+    out: list[TestRecord | WarningRecord] = []
     for i, item in items.items():
         why = "not run"
         if stopped_for_time:
@@ -278,14 +302,17 @@ def run_graders(
     return out
 
 
-def _accept(item: dict, r: dict) -> dict:
+def _accept(item: ItemRecord, r: Outcome) -> TestRecord:
     """A test's record, with the points the graders give it (never the record's)."""
     passed = r["passed"] is True
-    out = dict(item, type="test", passed=passed)
-    out["points"] = item["max"] if passed else 0
-    out["message"] = r["message"][:_MESSAGE]
-    out["output"] = str(r.get("output", ""))[:2000]
-    return out
+    return {
+        **item,
+        "type": "test",
+        "passed": passed,
+        "points": item["max"] if passed else 0,
+        "message": r["message"][:_MESSAGE],
+        "output": str(r.get("output", ""))[:2000],
+    }
 
 
 def _select(lessons: dict[str, Path], only: Iterable[str] | None) -> dict[str, Path]:
@@ -317,9 +344,12 @@ def check(
     limits: Limits = DEFAULT_LIMITS,
     sandbox: bool = True,
     require_sandbox: bool = False,
-) -> list[dict]:
+) -> list[TestRecord]:
     """Grade one lesson's ``exercise.py`` (``kit check NN``), the same way
     ``kit grade`` does: in a sandboxed worker, over a copy of the lessons."""
+    # check() and grade() repeat run_graders' options one by one on purpose:
+    # the command line passes them as keywords, and each default is one of
+    # this module's constants, so no default is written twice.
     sandbox = _sandbox_choice(sandbox, require_sandbox)
     lessons_dir = find_lessons_dir(lessons_dir)
     chosen = _select(find_lessons(lessons_dir), [lesson])
@@ -402,9 +432,11 @@ def grade(
     names = {num: d.name for num, d in chosen.items()}
     items = collect(lessons_dir, targets, timeout)
     for r in items.values():
-        r["lesson"] = names.get(lesson_number(r["lesson"]), r["lesson"])
+        num = lesson_number(r["lesson"])
+        if num in names:
+            r["lesson"] = names[num]
 
-    def one(student: Path) -> list[dict]:
+    def one(student: Path) -> list[TestRecord | WarningRecord]:
         try:
             records = run_graders(
                 lessons_dir,
@@ -422,7 +454,7 @@ def grade(
             ]
         return records
 
-    results: dict[str, list[dict]] = {}
+    results: dict[str, list[TestRecord]] = {}
     warnings: dict[str, list[str]] = {}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(one, s): s.name for s in students}
