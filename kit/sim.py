@@ -38,7 +38,7 @@ from kit.controller import (
     controller,
 )
 from kit.geometry import path_clear
-from kit.rig import US, Reading, Rig, Step
+from kit.rig import US, Reading, Rig, Step, robot_of
 from kit.rig.events import (
     BLOCKED,
     BURST,
@@ -55,8 +55,7 @@ from kit.rig.events import (
     TURN,
     EventLog,
 )
-from kit.rig.simulated import SimRig, Stepper, _param
-from kit.scenario.fields import si_default
+from kit.rig.simulated import SimRig, Stepper
 
 if TYPE_CHECKING:
     from kit.grid import OccupancyGrid
@@ -189,23 +188,23 @@ def sim_events(env: simpy.Environment) -> int:
 def plan_of(scenario: Scenario) -> ScanPlan:
     """The :class:`ScanPlan` of a scenario's ``robot`` and ``sensor`` sections."""
     robot = scenario.robot
-    scans = []
-    for s in _param(robot, "scans"):
-        start = _param(s, "start")
-        scans.append((float(start[0]), float(start[1]), float(_param(s, "heading"))))
-    stop = _param(robot, "stop")
-    cell = float(_param(scenario.grid, "cell"))
+    robot_of(robot, "plan_of")  # a kit.scenario.Robot, never a mapping
+    scans = [
+        (float(s.start[0]), float(s.start[1]), float(s.heading)) for s in robot.scans
+    ]
+    stop = robot.stop
+    cell = float(scenario.grid.cell)
     return ScanPlan(
         scans=scans,
-        step=float(_param(robot, "step")),
-        safety=float(_param(robot, "safety")),
+        step=float(robot.step),
+        safety=float(robot.safety),
         stop=None if stop is None else (float(stop[0]), float(stop[1])),
         stop_radius=0.5 * cell,
-        max_time=float(_param(robot, "max_time")),
+        max_time=float(robot.max_time),
         pings=int(scenario.sensor.pings),
         key_cell=cell,
-        nn1_inputs=str(_param(robot, "nn1_inputs", si_default("robot.nn1_inputs"))),
-        navigator=str(_param(robot, "navigator", si_default("robot.navigator"))),
+        nn1_inputs=str(robot.nn1_inputs),
+        navigator=str(robot.navigator),
     )
 
 
@@ -257,7 +256,7 @@ def run(
     rng = np.random.default_rng(seed)
     plan = plan_of(scenario)
     g = scenario.grid
-    cols, rows, cell = int(_param(g, "cols")), int(_param(g, "rows")), _param(g, "cell")
+    cols, rows, cell = int(g.cols), int(g.rows), g.cell
     grid = OccupancyGrid(cols, rows, float(cell), **dict(scenario.model))
     truth = km.rasterize(scenario.world, cols, rows, float(cell))
     env = make_env(realtime)
@@ -404,8 +403,8 @@ def result_of(
 
     trace = trace if trace is not None else Trace()
     g = scenario.grid
-    cols, rows = int(_param(g, "cols")), int(_param(g, "rows"))
-    cell = float(_param(g, "cell"))
+    cols, rows = int(g.cols), int(g.rows)
+    cell = float(g.cell)
     if truth is None:
         truth = km.rasterize(scenario.world, cols, rows, cell)
     classes = _nn2_classes(nets.load_nn2(), grid)
@@ -458,9 +457,7 @@ def nn1_metrics(scenario: Scenario, decisions: Sequence[Decision]) -> dict[str, 
     from kit import metrics as km
 
     sensor, robot = scenario.sensor, scenario.robot
-    safety = float(_param(robot, "safety"))
-    fov = float(_param(sensor, "fov", si_default("sensor.fov")))
-    rays = int(_param(sensor, "rays", si_default("sensor.rays")))
+    safety, fov, rays = float(robot.safety), float(sensor.fov), int(sensor.rays)
     seg = np.asarray(scenario.world.segments(), dtype=float) if decisions else None
     truth = [
         km.obstructed(scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg)

@@ -10,7 +10,7 @@ shipped one (:func:`load_nn1`).
 from __future__ import annotations
 
 import time
-from typing import Any, Self
+from typing import Any, Self, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -182,6 +182,10 @@ class NN1(Backprop):
         return flags
 
 
+@overload
+def choose_direction(obstructed: tuple[bool, bool, bool]) -> str: ...
+@overload
+def choose_direction(obstructed: npt.ArrayLike) -> str | list[str]: ...
 def choose_direction(obstructed: npt.ArrayLike) -> str | list[str]:
     """Which way to go, from NN1's obstructed flags (ahead, left, right).
 

@@ -107,18 +107,6 @@ class Stepper:
         return abs(n)
 
 
-def _param(obj: object, name: str, default: object = None) -> Any:
-    """``obj.name`` or ``obj[name]`` (scenario sections may be either).
-
-    Not the rig's: :class:`SimRig` and :class:`~kit.rig.serial.SerialRig` take
-    a :class:`kit.scenario.Robot` only (:func:`kit.rig.robot_of`).  Kept here
-    for :func:`kit.sim.plan_of`, which still imports it from this module.
-    """
-    if isinstance(obj, dict):
-        return obj.get(name, default)
-    return getattr(obj, name, default)
-
-
 class SimRig:
     """The simulated rig: :class:`kit.rig.Rig` on a SimPy environment and a world.
 
