@@ -5,11 +5,29 @@ Every function takes scalars or arrays and broadcasts; units are SI (m, s, rad).
 These names are the kit's public API: the grid, the nets, the lessons and the
 graders all call them.  Where the paper is silent, the kit's reading is the one
 of ``docs/PAPER.md`` and is marked "the kit's reading".
+
+This module holds the sensor's and the map's equations: the counter (eqs. 1-3),
+the sonar pattern's profiles (eqs. 4-9), the Bayes update (eq. 13), Table 3's
+classes and Fig 12's hysteresis.  The back-propagation equations of sec. 5-1
+(eqs. 10-12) are in :mod:`kit.learning` and importable from here as well
+(``kit.equations.learning_rate``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from kit.learning import (  # back-propagation, sec. 5-1: importable from here too
+    apply_step,
+    error_energy,
+    global_error,
+    learning_rate,
+    momentum_step,
+)
+from kit.params import check as _check
+from kit.params import non_negative as _non_negative
+from kit.params import positive as _positive
+from kit.params import result as _result
 
 __all__ = [
     "CLASS_BOUNDS",
@@ -43,34 +61,8 @@ __all__ = [
 EMPTY, UNKNOWN, OCCUPIED = -1, 0, 1
 
 
-def _check(name, value, ok, expected):
-    """Validate a parameter: a fast path for plain numbers, NumPy for arrays."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if ok(value):
-            return float(value)
-        raise ValueError(f"{name} must be {expected}, got {value}")
-    value = np.asarray(value, dtype=float)
-    if not np.all(ok(value)):
-        raise ValueError(f"{name} must be {expected}, got {value}")
-    return value
-
-
-def _positive(name, value):
-    return _check(name, value, lambda v: v > 0, "> 0")
-
-
-def _non_negative(name, value):
-    return _check(name, value, lambda v: v >= 0, ">= 0")
-
-
 def _omega(omega):
     return _check("omega", omega, lambda v: (v > 0) & (v < np.pi), "in (0, pi) rad")
-
-
-def _result(x):
-    """Return a Python float for 0-d results, the array otherwise."""
-    x = np.asarray(x)
-    return float(x) if x.ndim == 0 and x.dtype.kind == "f" else x
 
 
 # --- Sec. 3-2: time of flight -------------------------------------------------
@@ -582,141 +574,3 @@ def hysteresis(state, v, t_o=0.25, t_e=0.1):
     occupied = np.where(state == OCCUPIED, v >= t_e, v > t_o)
     out = np.where(occupied, OCCUPIED, EMPTY).astype(np.int8)
     return int(out) if out.ndim == 0 else out
-
-
-# --- Sec. 5-1: back-propagation ---------------------------------------------------
-
-
-def learning_rate(n_inputs, k=2.0):
-    """Learning rate of a neurone with ``n_inputs`` inputs.
-
-    .. math:: \\eta = \\frac{K}{I}
-
-    Achour et al., sec. 5-1 (after their ref. [21]).
-
-    Parameters
-    ----------
-    n_inputs : int or array
-        I, the number of inputs of the neurone (> 0).
-    k : float
-        K (the paper: 2).
-
-    Returns
-    -------
-    eta : float or array
-
-    Examples
-    --------
-    >>> round(learning_rate(12), 3), learning_rate(4)   # NN1's hidden, output
-    (0.167, 0.5)
-    """
-    return _result(np.asarray(k, dtype=float) / _positive("n_inputs", n_inputs))
-
-
-def error_energy(y, d):
-    """Instantaneous error energy of the output layer for one pattern.
-
-    .. math:: E(n) = \\frac{1}{2} \\sum_j (y_j - d_j)^2
-
-    Achour et al., eq. (12); summed over the last axis.
-
-    Parameters
-    ----------
-    y, d : array
-        Outputs and desired outputs, shape (..., n_outputs).
-
-    Returns
-    -------
-    E : float or array
-
-    Examples
-    --------
-    >>> round(error_energy([0.9, 0.1, 0.2], [1, 0, 0]), 6)
-    0.03
-    """
-    e = np.asarray(y, dtype=float) - np.asarray(d, dtype=float)
-    return _result(0.5 * np.sum(e * e, axis=-1))
-
-
-def global_error(energies):
-    """Global error of an epoch: the mean of the patterns' error energies.
-
-    .. math:: E_G = \\frac{1}{N} \\sum_{n=1}^{N} E(n)
-
-    Achour et al., sec. 5-1, step 3 (N = 8 patterns for Table 1).
-
-    Parameters
-    ----------
-    energies : array
-        E(n) of each pattern of the epoch.
-
-    Returns
-    -------
-    E_G : float
-
-    Examples
-    --------
-    >>> global_error([0.1, 0.3])
-    0.2
-    """
-    return float(np.mean(np.asarray(energies, dtype=float)))
-
-
-def momentum_step(dw_prev, eta, delta, y, lam=0.8):
-    """Weight change of a layer by back-propagation with momentum.
-
-    .. math:: \\Delta w_{ji}(t+1) = \\eta\\, \\delta_j(t)\\, y_i(t)
-              + \\lambda\\, \\Delta w_{ji}(t)
-
-    Achour et al., eq. (10).
-
-    Parameters
-    ----------
-    dw_prev : array, shape (J, I)
-        The layer's previous weight change, Delta w(t).
-    eta : float
-        Learning rate of the layer.
-    delta : array, shape (J,)
-        Local gradients of the layer's J neurones.
-    y : array, shape (I,)
-        Input signals of the layer.
-    lam : float
-        Momentum constant lambda (the paper: 0.8).
-
-    Returns
-    -------
-    dw : array, shape (J, I)
-
-    Examples
-    --------
-    >>> momentum_step([[0.1, 0.0]], 0.5, [0.2], [1.0, 0.5]).round(6).tolist()
-    [[0.18, 0.05]]
-    """
-    delta = np.asarray(delta, dtype=float)
-    y = np.asarray(y, dtype=float)
-    return eta * delta[..., :, None] * y[..., None, :] + lam * np.asarray(
-        dw_prev, dtype=float
-    )
-
-
-def apply_step(w, dw):
-    """Apply a weight change.
-
-    .. math:: w_{ji}(t+1) = w_{ji}(t) + \\Delta w_{ji}(t+1)
-
-    Achour et al., eq. (11).
-
-    Parameters
-    ----------
-    w, dw : array, shape (J, I)
-
-    Returns
-    -------
-    w : array, shape (J, I)
-
-    Examples
-    --------
-    >>> apply_step([[1.0, 2.0]], [[0.18, 0.05]]).tolist()
-    [[1.18, 2.05]]
-    """
-    return np.asarray(w, dtype=float) + np.asarray(dw, dtype=float)

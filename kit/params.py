@@ -1,0 +1,66 @@
+"""Checks of the parameters the equations take, shared by their modules.
+
+:mod:`kit.equations` (the sensor and the map) and :mod:`kit.learning`
+(back-propagation) take scalars or arrays and broadcast; these helpers check a
+parameter's range with a fast path for plain numbers (the grid calls the
+equations on every reading, where NumPy's checks on a scalar would cost more
+than the arithmetic) and turn a 0-d result back into a Python float.
+
+Examples
+--------
+>>> positive("x", 2), result(np.asarray(0.5)), result(np.zeros(2)).tolist()
+(2.0, 0.5, [0.0, 0.0])
+>>> positive("x", [1.0, 0.0])
+Traceback (most recent call last):
+...
+ValueError: x must be > 0, got [1. 0.]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeAlias
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Real", "check", "positive", "non_negative", "result"]
+
+#: What the equations return: a Python float for a scalar, else an array.
+Real: TypeAlias = float | NDArray[np.float64]
+
+
+def check(name: str, value: ArrayLike, ok: Callable[[Any], Any], expected: str) -> Real:
+    """``value`` as a float or float array once ``ok(value)`` holds everywhere.
+
+    Raises ``ValueError("NAME must be EXPECTED, got VALUE")`` otherwise (NaN
+    never passes: ``ok`` is a comparison).
+    """
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        if ok(value):
+            return float(value)
+        raise ValueError(f"{name} must be {expected}, got {value}")
+    array = np.asarray(value, dtype=float)
+    if not np.all(ok(array)):
+        raise ValueError(f"{name} must be {expected}, got {array}")
+    return array
+
+
+def positive(name: str, value: ArrayLike) -> Real:
+    """``value`` checked > 0 (:func:`check`)."""
+    return check(name, value, lambda v: v > 0, "> 0")
+
+
+def non_negative(name: str, value: ArrayLike) -> Real:
+    """``value`` checked >= 0 (:func:`check`)."""
+    return check(name, value, lambda v: v >= 0, ">= 0")
+
+
+def result(x: ArrayLike) -> Any:
+    """A Python float for a 0-d float result, the array otherwise.
+
+    Typed ``Any``: the equations' callers use the result as a float or as an
+    array depending on what they passed, which a union would make them check.
+    """
+    x = np.asarray(x)
+    return float(x) if x.ndim == 0 and x.dtype.kind == "f" else x
