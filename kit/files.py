@@ -1,20 +1,29 @@
-"""Reading the files users give: regular files only, never more than a cap.
+"""Reading the files users give, writing the kit's own atomically.
+
+Reading: regular files only, never more than a cap.
 
 A scenario or a session log named on the command line could be a FIFO (reading
 it would wait forever), a device (``/dev/zero`` never ends, and its size is 0)
 or a directory.  :func:`read_regular` opens without blocking, looks at what it
 opened (``fstat``) before reading (:func:`open_regular`), and
 :func:`read_regular` reads at most ``cap`` bytes.
+
+Writing: :func:`atomic_write` writes a temporary file in the same folder, then
+renames it over the target, so that a run killed half-way leaves the old file
+or the new one (the run's outputs, the figures, a sweep's table).
 """
 
 from __future__ import annotations
 
 import os
 import stat
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
 
 from kit.errors import KitError
 
-__all__ = ["open_regular", "read_regular"]
+__all__ = ["atomic_write", "open_regular", "read_regular"]
 
 
 def open_regular(path, what: str = "file"):
@@ -73,3 +82,37 @@ _KINDS = {
     stat.S_IFBLK: "a block device",
     stat.S_IFSOCK: "a socket",
 }
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[str], None]) -> Path:
+    """Write a file atomically: ``write(tmp)`` then ``os.replace(tmp, path)``.
+
+    A run killed half-way leaves either the old file or the new one, never a
+    half-written one (the temporary file is removed on error).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = atomic_write(d / "a.txt", lambda tmp: pathlib.Path(tmp).write_text("hi"))
+    >>> (d / "a.txt").read_text(), sorted(p.name for p in d.iterdir())
+    ('hi', ['a.txt'])
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
