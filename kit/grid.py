@@ -11,15 +11,15 @@ hysteresis comparator of Fig 12.  Every formula comes from
 :mod:`kit.equations`; this module only decides which cells a reading touches.
 
 **Which cells are in the cone (the kit's reading).**  A cell is represented
-by its centre.  Seen from the sensor at ``(x, y)`` with the beam's axis along
-``bearing``, the centre is at distance delta and angle theta (wrapped to
-[-pi, pi[).  A reading updates exactly the cells whose centre gets some
-evidence from the pattern, ``P_E(delta, theta) > 0`` or
-``P_O(delta, theta) > 0``: ``|theta| < omega/2`` and ``R_min <= delta < R - eps``
-(probably empty) or ``R - eps < delta < R + eps`` (probably occupied).  A
-centre where both profiles vanish would get p(M|o) = 1/2, which leaves p
-unchanged; such a cell is not touched, so its hysteresis state stays unknown
-until some evidence reaches it.
+by its centre, at distance delta and angle theta from the sensor
+(:mod:`kit.cells` finds the cells a cone reaches and their delta, theta).  A
+reading updates exactly the cells whose centre gets some evidence from the
+pattern, ``P_E(delta, theta) > 0`` or ``P_O(delta, theta) > 0``:
+``|theta| < omega/2`` and ``R_min <= delta < R - eps`` (probably empty) or
+``R - eps < delta < R + eps`` (probably occupied).  A centre where both
+profiles vanish would get p(M|o) = 1/2, which leaves p unchanged; such a cell
+is not touched, so its hysteresis state stays unknown until some evidence
+reaches it.
 
 **omega and eps: the kit's one choice.**  These defaults are the kit's and
 the scenarios' (both come from the scenario format's table,
@@ -59,25 +59,28 @@ that changed its state between empty and occupied (a cell's first update,
 from unknown, is not a flip): what the comparator is there to hold down
 ("to discard several state changes due to bad reflections", sec. 6).
 
-**Cost.**  The cell centres are computed once, with the grid.  A reading
-visits only the cells of its cone's bounding box (:meth:`~OccupancyGrid.integrate`)
-or, row by row, of the interval where each row of that box cuts the cone
-(:meth:`~OccupancyGrid.integrate_many`), so its cost does not grow with the
-grid.  ``integrate_many`` computes the cones of many readings at once, then
-applies the updates in the readings' order: all the cells' first updates
-together, then all their second updates, and so on, which is the same
-arithmetic, in the same order for every cell, as one reading at a time
-(``benchmarks/bench_grid.py`` measures both, docs/benchmarks.md has figures).
+**Cost.**  A reading visits only the cells of its cone's bounding box
+(:meth:`~OccupancyGrid.integrate`) or, row by row, of the interval where each
+row of that box cuts the cone (:meth:`~OccupancyGrid.integrate_many`), so its
+cost does not grow with the grid (:mod:`kit.cells`).  ``integrate_many``
+computes the cones of many readings at once, then applies the updates in the
+readings' order: all the cells' first updates together, then all their second
+updates, and so on, which is the same arithmetic, in the same order for every
+cell, as one reading at a time (``benchmarks/bench_grid.py`` measures both,
+docs/benchmarks.md has figures).
 """
 
 from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 
 import numpy as np
 
 from kit import equations as eq
+from kit import gridfile
+from kit.cells import Cells
 from kit.errors import KitError
 from kit.scenario.fields import FIELD, si_default
 
@@ -92,22 +95,14 @@ NO_ECHO = FIELD["model.no_echo"].choices
 #: Default beam width in the plane, rad (the paper: about 30 deg, sec. 4).
 OMEGA = si_default("model.omega")
 
-_FORMAT = 1  # version of the .npz layout written by save()
-_MARGIN = 1e-9  # m, widens bounding boxes against rounding at their edges
 _CHUNK = 100_000  # bounding-box cells handled at once by integrate_many
-
-# The model parameters saved with a grid, in the order of the constructor.
-_MODEL = ("omega", "eps", "rmin", "rmax", "k", "update", "no_echo", "t_o", "t_e")
-_EXTRA = ("p_min", "p_max")
-# Saved too, read when present (grids saved before they existed lack them).
-_OPTIONAL = ("hysteresis", "free_footprint", "k_e")
 
 
 def _logit(p):
     return np.log(p) - np.log1p(-p)
 
 
-class OccupancyGrid:
+class OccupancyGrid(Cells):
     """An occupancy grid updated by sonar readings (Achour et al., sec. 6-7).
 
     Parameters
@@ -197,24 +192,16 @@ class OccupancyGrid:
     ):
         self.cols = _count("cols", cols)
         self.rows = _count("rows", rows)
-        self.cell = _number("cell", cell)
-        if not self.cell > 0:
-            raise ValueError(f"cell must be > 0 m, got {cell!r}")
-        self.omega = _number("omega", omega)
-        if not 0 < self.omega < math.pi:
-            raise ValueError(f"omega must be in (0, pi) rad, got {omega!r}")
-        self.eps = self.cell if eps is None else _number("eps", eps)
-        if not self.eps > 0:
-            raise ValueError(f"eps must be > 0 m, got {eps!r}")
-        self.rmin = _number("rmin", rmin)
-        if not self.rmin >= 0:
-            raise ValueError(f"rmin must be >= 0 m, got {rmin!r}")
+        self.cell = _number("cell", cell, lambda v: v > 0, "> 0 m")
+        self.omega = _number(
+            "omega", omega, lambda v: 0 < v < math.pi, "in (0, pi) rad"
+        )
+        self.eps = self.cell if eps is None else _number("eps", eps, _POSITIVE, "> 0 m")
+        self.rmin = _number("rmin", rmin, lambda v: v >= 0, ">= 0 m")
         self.rmax = _number("rmax", rmax)
         if not self.rmax > self.rmin:
             raise ValueError(f"rmax must be > rmin, got rmax={rmax!r}, rmin={rmin!r}")
-        self.k = _number("k", k)
-        if not 0 < self.k < 1:
-            raise ValueError(f"k must be in (0, 1), got {k!r}")
+        self.k = _number("k", k, _UNIT, "in (0, 1)")
         update = dict(FIELD["model.update"].aliases).get(update, update)
         if update not in UPDATES:
             raise ValueError(f"update must be one of {UPDATES}, got {update!r}")
@@ -222,31 +209,17 @@ class OccupancyGrid:
         if no_echo not in NO_ECHO:
             raise ValueError(f"no_echo must be one of {NO_ECHO}, got {no_echo!r}")
         self.no_echo = str(no_echo)
-        self.t_o = _number("t_o", t_o)
+        self.t_o = _number("t_o", t_o, lambda v: -1 <= v <= 1, "in [-1, 1]")
         self.t_e = _number("t_e", t_e)
-        if not -1 <= self.t_o <= 1:
-            raise ValueError(f"t_o must be in [-1, 1], got {t_o!r}")
         if not -1 <= self.t_e <= self.t_o:
             raise ValueError(f"t_e must be in [-1, t_o], got t_e={t_e!r}, t_o={t_o!r}")
-        self.p_min = _number("p_min", p_min)
-        if not 0 < self.p_min < 0.5:
-            raise ValueError(f"p_min must be in (0, 0.5), got {p_min!r}")
-        self.p_max = _number("p_max", p_max)
-        if not 0.5 < self.p_max < 1:
-            raise ValueError(f"p_max must be in (0.5, 1), got {p_max!r}")
-        if not isinstance(hysteresis, bool | np.bool_):
-            raise ValueError(f"hysteresis must be True or False, got {hysteresis!r}")
-        self.hysteresis = bool(hysteresis)
-        if not isinstance(free_footprint, bool | np.bool_):
-            raise ValueError(
-                f"free_footprint must be True or False, got {free_footprint!r}"
-            )
-        self.free_footprint = bool(free_footprint)
-        if k_e is not None:
-            k_e = _number("k_e", k_e)
-            if not 0 < k_e < 1:
-                raise ValueError(f"k_e must be in (0, 1) or None, got {k_e!r}")
-        self.k_e = k_e
+        self.p_min = _number("p_min", p_min, lambda v: 0 < v < 0.5, "in (0, 0.5)")
+        self.p_max = _number("p_max", p_max, lambda v: 0.5 < v < 1, "in (0.5, 1)")
+        self.hysteresis = _flag("hysteresis", hysteresis)
+        self.free_footprint = _flag("free_footprint", free_footprint)
+        self.k_e = (
+            None if k_e is None else _number("k_e", k_e, _UNIT, "in (0, 1) or None")
+        )
         self.l_min = float(_logit(self.p_min))
         self.l_max = float(_logit(self.p_max))
 
@@ -257,11 +230,8 @@ class OccupancyGrid:
         self.visited = np.zeros((self.rows, self.cols), dtype=bool)
         # Log-odds of p, kept exactly for the "logodds" rule.
         self.l = np.zeros((self.rows, self.cols)) if self.update == "logodds" else None
-        # Per-cell geometry, computed once: the cells' centres.
-        self._xc = (np.arange(self.cols) + 0.5) * self.cell
-        self._yc = (np.arange(self.rows) + 0.5) * self.cell
-        self._index = np.arange(self.rows * self.cols).reshape(self.rows, self.cols)
-        self._xcf = np.tile(self._xc, self.rows)  # x of each cell, by flat index
+        # The cells' geometry, computed once (kit.cells): centres, cones.
+        super().__init__(self.cols, self.rows, self.cell, self.omega)
 
     # --- views -------------------------------------------------------------------
 
@@ -278,7 +248,7 @@ class OccupancyGrid:
     @property
     def model(self):
         """The model parameters, as a dict ready to pass to the constructor."""
-        return {name: getattr(self, name) for name in _MODEL + _EXTRA + _OPTIONAL}
+        return {name: getattr(self, name) for name in gridfile.MODEL}
 
     @property
     def shape(self):
@@ -291,70 +261,6 @@ class OccupancyGrid:
             + ", ".join(f"{k}={v!r}" for k, v in self.model.items())
             + ")"
         )
-
-    # --- coordinates ---------------------------------------------------------
-
-    def w2g(self, x, y):
-        """Cell ``(col, row)`` holding the point ``(x, y)`` (metres).
-
-        Cells are half-open: ``col = floor(x / cell)``.  Points outside the grid
-        give indices outside ``[0, cols[`` x ``[0, rows[``; check them with
-        :meth:`contains`.
-
-        Parameters
-        ----------
-        x, y : float or array, m
-
-        Returns
-        -------
-        col, row : int or array of int
-
-        Examples
-        --------
-        >>> OccupancyGrid(75, 45, 0.19812).w2g(10.5 * 0.19812, 10.5 * 0.19812)
-        (10, 10)
-        """
-        col = np.floor(np.asarray(x, dtype=float) / self.cell).astype(np.int64)
-        row = np.floor(np.asarray(y, dtype=float) / self.cell).astype(np.int64)
-        if col.ndim == 0 and row.ndim == 0:
-            return int(col), int(row)
-        return col, row
-
-    def g2w(self, col, row):
-        """Centre ``(x, y)`` in metres of the cell ``(col, row)``.
-
-        Parameters
-        ----------
-        col, row : int or array of int
-
-        Returns
-        -------
-        x, y : float or array, m
-
-        Examples
-        --------
-        >>> OccupancyGrid(10, 10, 0.5).g2w(0, 3)
-        (0.25, 1.75)
-        """
-        x = (np.asarray(col, dtype=float) + 0.5) * self.cell
-        y = (np.asarray(row, dtype=float) + 0.5) * self.cell
-        if x.ndim == 0 and y.ndim == 0:
-            return float(x), float(y)
-        return x, y
-
-    def contains(self, col, row):
-        """Whether ``(col, row)`` is a cell of the grid (bool or array of bool).
-
-        Examples
-        --------
-        >>> g = OccupancyGrid(20, 10, 0.2)
-        >>> g.contains(*g.w2g(3.9, 1.9)), g.contains(*g.w2g(4.1, 1.0))
-        (True, False)
-        """
-        col = np.asarray(col)
-        row = np.asarray(row)
-        inside = (col >= 0) & (col < self.cols) & (row >= 0) & (row < self.rows)
-        return bool(inside) if inside.ndim == 0 else inside
 
     # --- readings ------------------------------------------------------------
 
@@ -394,16 +300,12 @@ class OccupancyGrid:
             return  # rejected (sec. 3-2)
         # The probably-empty profile's R (eq. 5) and the cone's outer radius.
         r_pe, r_out = (r, r + self.eps) if echo else (self.rmax + self.eps, self.rmax)
-        c0, c1, r0, r1 = self._box(x, y, b, r_out)
-        if c0 >= c1 or r0 >= r1:
+        cells = self._one(x, y, b, r_out)
+        if cells is None:
             return
-        dx = self._xc[c0:c1] - x
-        dy = self._yc[r0:r1] - y
-        d2 = (dy * dy)[:, None] + dx * dx
-        delta = np.sqrt(d2)
-        theta = (np.arctan2(dy[:, None], dx) + (np.pi - b)) % (2 * np.pi) - np.pi
+        index, delta, theta = cells
         pmo, informed = self._evidence(delta, theta, r_pe, echo)
-        self._update(self._index[r0:r1, c0:c1][informed], pmo)
+        self._update(index[informed], pmo)
 
     def integrate_many(self, xs, ys, bearings, rs):
         """Integrate readings in order; the same result as :meth:`integrate` on each.
@@ -434,7 +336,7 @@ class OccupancyGrid:
         xs, ys, bs, r_pe, r_out, echo = self._readings(xs, ys, bearings, rs)
         if xs.size == 0:
             return
-        c0, c1, r0, r1 = self._boxes(xs, ys, bs, r_out)
+        c0, c1, r0, r1 = self._box(xs, ys, bs, r_out)
         n = np.maximum(c1 - c0, 0) * np.maximum(r1 - r0, 0)
         # Chunks of consecutive readings of about _CHUNK bounding-box cells each.
         cum = np.cumsum(n)
@@ -442,11 +344,13 @@ class OccupancyGrid:
         edges = np.unique(np.r_[0, cuts, xs.size])
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             part = slice(a, b)
-            flat, pmo = self._cones(
-                xs[part], ys[part], bs[part], r_pe[part], r_out[part], echo[part],
-                r0[part], r1[part],
-            )  # fmt: skip
-            self._update_many(flat, pmo)
+            flat, which, delta, theta = self._many(
+                xs[part], ys[part], bs[part], r_out[part], r0[part], r1[part]
+            )
+            pmo, informed = self._evidence(
+                delta, theta, r_pe[part][which], echo[part][which]
+            )
+            self._update_many(flat[informed], pmo)
 
     def arc_cells(self, x, y, bearing, r, n=4):
         """The ``n`` cells spread across the cone's arc at range ``r``.
@@ -454,9 +358,12 @@ class OccupancyGrid:
         The arc is cut in ``n`` equal sectors across ``[-omega/2, omega/2]``;
         the cells holding their middle points are returned in order of
         increasing theta (from the beam's right to its left).  Points outside
-        the grid are moved to its nearest border cell.  NN1's inputs are the
-        certainty values ``v`` of the 4 arc cells of each cone (Achour et
-        al., sec. 5-1, Fig 8).
+        the grid are moved to its nearest border cell.  These are Fig 8's
+        grey cells, where the paper's NN1 looks (Achour et al., sec. 5-1);
+        what NN1 reads there is the ``robot.nn1_inputs`` option
+        (:func:`kit.controller.nn1_inputs`): the cells' certainty values with
+        ``map``, or, with the default ``cone``, the cone's own profile at the
+        sectors' middles, which does not read the map at all.
 
         Parameters
         ----------
@@ -486,12 +393,9 @@ class OccupancyGrid:
         r = _number("r", r)
         if not r > 0:
             raise ValueError(f"r must be > 0 m, got {r!r}")
-        theta = -self.omega / 2 + (np.arange(n) + 0.5) * self.omega / n
-        a = _number("bearing", bearing) + theta
-        col, row = self.w2g(
-            _number("x", x) + r * np.cos(a), _number("y", y) + r * np.sin(a)
+        return self._arc(
+            _number("x", x), _number("y", y), _number("bearing", bearing), r, n
         )
-        return np.clip(row, 0, self.rows - 1), np.clip(col, 0, self.cols - 1)
 
     def visit(self, x0, y0, x1, y1):
         """The robot's centre went from ``(x0, y0)`` to ``(x1, y1)`` (m).
@@ -534,8 +438,8 @@ class OccupancyGrid:
 
     # --- saving --------------------------------------------------------------
 
-    def save(self, path):
-        """Write the grid and its model parameters to ``path`` (``.npz``).
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the grid and its model parameters to ``path`` (:mod:`kit.gridfile`).
 
         Examples
         --------
@@ -548,30 +452,13 @@ class OccupancyGrid:
         >>> bool((h.p == g.p).all()), h.update, h.model == g.model
         (True, 'logodds', True)
         """
-        # None (k_e's default) is saved as NaN, which load reads back as None.
-        fields = {
-            name: np.asarray(np.nan if value is None else value)
-            for name, value in self.model.items()
-        }
-        fields.update(
-            format=np.asarray(_FORMAT),
-            cols=np.asarray(self.cols),
-            rows=np.asarray(self.rows),
-            cell=np.asarray(self.cell),
-            p=self.p,
-            state=self.state,
-            flips=self.flips,
-        )
+        layers = {"p": self.p, "state": self.state, "flips": self.flips}
         if self.l is not None:
-            fields["l"] = self.l
-        try:
-            with open(path, "wb") as f:
-                np.savez(f, **fields)
-        except OSError as err:
-            raise KitError(f"{os.fspath(path)}: cannot write the grid ({err})") from err
+            layers["l"] = self.l
+        gridfile.write(path, (self.cols, self.rows, self.cell), self.model, layers)
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | os.PathLike[str]) -> OccupancyGrid:
         """Read a grid written by :meth:`save`.
 
         Raises
@@ -580,36 +467,19 @@ class OccupancyGrid:
             If the file cannot be read or is not a grid; the message names it.
         """
         name = os.fspath(path)
+        size, model, layers = gridfile.read(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                fields = {key: data[key] for key in data.files}
-        except (OSError, ValueError, EOFError) as err:
-            raise KitError(f"{name}: not a grid file ({err})") from err
-        need = ("format", "cols", "rows", "cell", "p", "state") + _MODEL + _EXTRA
-        for key in need:
-            if key not in fields and key not in _OPTIONAL:
-                raise KitError(f"{name}: not a grid file (no field '{key}')")
-        if int(fields["format"]) != _FORMAT:
-            raise KitError(f"{name}: grid format {int(fields['format'])} unknown")
-        model = {key: fields[key].item() for key in _MODEL + _EXTRA}
-        for key in _OPTIONAL:
-            if key in fields:
-                value = fields[key].item()
-                model[key] = None if value != value else value  # NaN: None
-        try:
-            grid = cls(
-                int(fields["cols"]), int(fields["rows"]), float(fields["cell"]), **model
-            )
+            grid = cls(*size, **model)
         except ValueError as err:
             raise KitError(f"{name}: {err}") from err
-        layers = (("p", float), ("state", np.int8), ("l", float), ("flips", np.int32))
-        for key, dtype in layers:
-            skip = key == "l" and grid.l is None
-            if skip or (key == "flips" and key not in fields):
+        for key in gridfile.LAYERS:
+            if (key == "l" and grid.l is None) or (
+                key == "flips" and key not in layers
+            ):
                 continue
-            if key not in fields or fields[key].shape != grid.shape:
+            if key not in layers or layers[key].shape != grid.shape:
                 raise KitError(f"{name}: field '{key}' missing or not {grid.shape}")
-            setattr(grid, key, fields[key].astype(dtype))
+            setattr(grid, key, layers[key])
         return grid
 
     # --- the work ------------------------------------------------------------
@@ -638,87 +508,6 @@ class OccupancyGrid:
         r_pe = np.where(echo, rs, self.rmax + self.eps)
         r_out = np.where(echo, rs + self.eps, self.rmax)
         return xs[keep], ys[keep], bs[keep], r_pe[keep], r_out[keep], echo[keep]
-
-    def _box(self, x, y, b, r_out):
-        """Cells [c0, c1[ x [r0, r1[ whose centres may lie in one cone."""
-        half = self.omega / 2
-        xs = [x, x + r_out * math.cos(b - half), x + r_out * math.cos(b + half)]
-        ys = [y, y + r_out * math.sin(b - half), y + r_out * math.sin(b + half)]
-        for a in (0.0, math.pi / 2, math.pi, -math.pi / 2):
-            # The arc reaches its extreme in direction a if a is inside the beam.
-            if abs((a - b + math.pi) % (2 * math.pi) - math.pi) <= half:
-                xs.append(x + r_out * math.cos(a))
-                ys.append(y + r_out * math.sin(a))
-        # Cells whose centre (i + 1/2) * cell lies in [lo - margin, hi + margin].
-        c0 = min(max(math.ceil((min(xs) - _MARGIN) / self.cell - 0.5), 0), self.cols)
-        c1 = min(max(math.floor((max(xs) + _MARGIN) / self.cell + 0.5), 0), self.cols)
-        r0 = min(max(math.ceil((min(ys) - _MARGIN) / self.cell - 0.5), 0), self.rows)
-        r1 = min(max(math.floor((max(ys) + _MARGIN) / self.cell + 0.5), 0), self.rows)
-        return c0, c1, r0, r1
-
-    def _boxes(self, xs, ys, bs, r_out):
-        """:meth:`_box` for arrays of readings."""
-        half = self.omega / 2
-        px = [xs, xs + r_out * np.cos(bs - half), xs + r_out * np.cos(bs + half)]
-        py = [ys, ys + r_out * np.sin(bs - half), ys + r_out * np.sin(bs + half)]
-        for a in (0.0, math.pi / 2, math.pi, -math.pi / 2):
-            inside = np.abs((a - bs + math.pi) % (2 * math.pi) - math.pi) <= half
-            px.append(np.where(inside, xs + r_out * math.cos(a), xs))
-            py.append(np.where(inside, ys + r_out * math.sin(a), ys))
-        lo_x, hi_x = np.min(px, axis=0) - _MARGIN, np.max(px, axis=0) + _MARGIN
-        lo_y, hi_y = np.min(py, axis=0) - _MARGIN, np.max(py, axis=0) + _MARGIN
-        c0 = np.clip(np.ceil(lo_x / self.cell - 0.5), 0, self.cols).astype(np.int64)
-        c1 = np.clip(np.floor(hi_x / self.cell + 0.5), 0, self.cols).astype(np.int64)
-        r0 = np.clip(np.ceil(lo_y / self.cell - 0.5), 0, self.rows).astype(np.int64)
-        r1 = np.clip(np.floor(hi_y / self.cell + 0.5), 0, self.rows).astype(np.int64)
-        return c0, c1, r0, r1
-
-    def _cones(self, xs, ys, bs, r_pe, r_out, echo, r0, r1):
-        """Flat cell indices and p(M|o) of the cells of many cones, cone by cone.
-
-        Each row of a cone's bounding box cuts the cone (a convex sector) along
-        one interval, found from the arc's circle and the two edges' half-planes
-        (widened by _MARGIN); only the cells of these intervals are visited.  On
-        those cells the arithmetic is that of :meth:`integrate`, element by
-        element.
-        """
-        h = np.maximum(r1 - r0, 0)
-        k = np.repeat(np.arange(xs.size), h)  # the reading of each row
-        row = r0[k] + np.arange(k.size) - np.repeat(np.cumsum(h) - h, h)
-        dy_row = self._yc[row] - ys[k]
-        # The interval [lo, hi] of X = x - x_s inside the sector on this row.
-        reach = r_out[k] + _MARGIN
-        chord2 = reach * reach - dy_row * dy_row
-        chord = np.sqrt(np.maximum(chord2, 0.0))
-        lo, hi, empty = -chord, chord, chord2 < 0
-        right, left = bs[k] - self.omega / 2, bs[k] + self.omega / 2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # Inside the right edge: sin(a1) X <= cos(a1) dy + margin; inside the
-            # left edge: -sin(a2) X <= margin - cos(a2) dy.  Both are s X <= t.
-            for s, t in (
-                (np.sin(right), np.cos(right) * dy_row + _MARGIN),
-                (-np.sin(left), _MARGIN - np.cos(left) * dy_row),
-            ):
-                q = t / s
-                hi = np.where(s > 0, np.minimum(hi, q), hi)
-                lo = np.where(s < 0, np.maximum(lo, q), lo)
-                empty |= (s == 0) & (t < 0)
-        x0 = xs[k]
-        c_lo = np.clip(np.ceil((x0 + lo) / self.cell - 0.5), 0, self.cols)
-        c_hi = np.clip(np.floor((x0 + hi) / self.cell + 0.5), 0, self.cols)
-        length = np.where(empty, 0, np.maximum(c_hi - c_lo, 0)).astype(np.int64)
-        start = row * self.cols + c_lo.astype(np.int64)
-        # All the cells of all the intervals, interval after interval.
-        first = np.cumsum(length) - length
-        flat = np.arange(int(length.sum())) + np.repeat(start - first, length)
-        which = np.repeat(k, length)
-        dy = np.repeat(dy_row, length)
-        dx = self._xcf[flat] - xs[which]
-        d2 = (dy * dy) + dx * dx
-        delta = np.sqrt(d2)
-        theta = (np.arctan2(dy, dx) + (np.pi - bs)[which]) % (2 * np.pi) - np.pi
-        pmo, informed = self._evidence(delta, theta, r_pe[which], echo[which])
-        return flat[informed], pmo
 
     def _evidence(self, delta, theta, r_pe, echo):
         """p(M|o) of the cells with some evidence, and which cells those are.
@@ -782,14 +571,36 @@ class OccupancyGrid:
             self._update(flat[sel], pmo[sel])
 
 
-def _number(name, value):
+def _POSITIVE(v: float) -> bool:
+    return v > 0
+
+
+def _UNIT(v: float) -> bool:
+    return 0 < v < 1
+
+
+def _number(
+    name: str,
+    value: object,
+    ok: Callable[[float], bool] | None = None,
+    expected: str = "",
+) -> float:
+    """``value`` as a finite float, for which ``ok`` holds if given."""
     try:
-        value = float(value)
+        number = float(value)  # type: ignore[arg-type]  # any object: float() says
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value):
+    if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
+    if ok is not None and not ok(number):
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    return number
+
+
+def _flag(name: str, value: object) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def _count(name, value):

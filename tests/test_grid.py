@@ -31,7 +31,7 @@ loop_integrate = _bench().loop_integrate  # the straightforward per-cell loop
 
 def centres(grid):
     """Cell centres, arrays of shape (rows, cols)."""
-    return np.meshgrid(grid._xc, grid._yc)
+    return np.meshgrid(grid.xc, grid.yc)
 
 
 def polar(grid, x, y, bearing):
@@ -249,6 +249,25 @@ def test_a_cone_only_visits_its_bounding_box_whatever_the_grid():
         big.integrate(x, y, b, 3.0)
     np.testing.assert_array_equal(big.p[:45, :75], small.p)
     assert (big.p[45:] == 0.5).all() and (big.p[:, 75:] == 0.5).all()
+
+
+def test_one_box_computation_for_one_reading_and_for_many():
+    # Cones.box takes floats (integrate) or arrays (integrate_many): the same
+    # boxes, and each holds every cell of its cone that gets some evidence.
+    grid = OccupancyGrid(75, 45, 0.19812)
+    rng = np.random.default_rng(17)
+    xs, ys = rng.uniform(-1.0, 16.0, 300), rng.uniform(-1.0, 10.0, 300)
+    bs, rs = rng.uniform(-4.0, 4.0, 300), rng.uniform(0.05, 9.0, 300)
+    boxes = np.array(grid._box(xs, ys, bs, rs + grid.eps)).T
+    for (x, y, b, r), box in zip(zip(xs, ys, bs, rs, strict=True), boxes, strict=True):
+        one = grid._box(float(x), float(y), float(b), float(r) + grid.eps)
+        assert all(type(i) is int for i in one)
+        assert one == tuple(box.tolist())
+        g = OccupancyGrid(75, 45, 0.19812)
+        g.integrate(x, y, b, r)
+        rows, cols = np.nonzero(g.state != eq.UNKNOWN)
+        c0, c1, r0, r1 = one
+        assert ((cols >= c0) & (cols < c1) & (rows >= r0) & (rows < r1)).all()
 
 
 def test_integrate_equals_the_per_cell_loop_over_the_same_equations():
