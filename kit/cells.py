@@ -72,8 +72,10 @@ class Cells:
 
     def __init__(self, cols: int, rows: int, cell: float, omega: float) -> None:
         self.cols, self.rows, self.cell, self.omega = cols, rows, cell, omega
-        self.xc: Floats = (np.arange(cols) + 0.5) * cell  # the cells' centres
-        self.yc: Floats = (np.arange(rows) + 0.5) * cell
+        self.xc: Floats = (
+            np.arange(cols, dtype=np.float64) + 0.5
+        ) * cell  # the cells' centres
+        self.yc: Floats = (np.arange(rows, dtype=np.float64) + 0.5) * cell
         self.index: Ints = np.arange(rows * cols).reshape(rows, cols)
         self.xcf: Floats = np.tile(self.xc, rows)  # x of each cell, by flat index
 
@@ -182,7 +184,8 @@ class Cells:
         for a, cos_a, sin_a in _AXES:
             # The arc reaches its extreme in direction a if a is inside the beam;
             # otherwise the apex stands in (it is in the box already).
-            inside = abs((a - b + math.pi) % (2 * math.pi) - math.pi) <= half
+            off: Any = (a - b + math.pi) % (2 * math.pi) - math.pi  # float or array
+            inside = abs(off) <= half
             px.append(x + inside * (r_out * cos_a))
             py.append(y + inside * (r_out * sin_a))
         if isinstance(b, float):

@@ -6,16 +6,17 @@ These names are the kit's public API: the grid, the nets, the lessons and the
 graders all call them.  Where the paper is silent, the kit's reading is the one
 of ``docs/PAPER.md`` and is marked "the kit's reading".
 
-This module holds the sensor's and the map's equations: the counter (eqs. 1-3),
-the sonar pattern's profiles (eqs. 4-9), the Bayes update (eq. 13), Table 3's
-classes and Fig 12's hysteresis.  The back-propagation equations of sec. 5-1
-(eqs. 10-12) are in :mod:`kit.learning` and importable from here as well
-(``kit.equations.learning_rate``).
+This module holds the map's equations: the sonar pattern's profiles (eqs.
+4-9), the Bayes update (eq. 13), Table 3's classes and Fig 12's hysteresis.
+The counter's (eqs. 1-3, :mod:`kit.ranging`) and back-propagation's (eqs.
+10-12, :mod:`kit.learning`) are in their own modules and importable from
+here as well (``kit.equations.counter_period``, ``kit.equations.learning_rate``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from kit.learning import (  # back-propagation, sec. 5-1: importable from here too
     apply_step,
@@ -24,10 +25,21 @@ from kit.learning import (  # back-propagation, sec. 5-1: importable from here t
     learning_rate,
     momentum_step,
 )
+from kit.params import Real
 from kit.params import check as _check
 from kit.params import non_negative as _non_negative
 from kit.params import positive as _positive
 from kit.params import result as _result
+from kit.ranging import (  # the counter, sec. 3-2: importable from here too
+    C_PAPER,
+    RESOLUTION,
+    counter_counts,
+    counter_period,
+    range_from_tof,
+    speed_of_sound,
+    time_of_flight,
+)
+from kit.scenario.fields import si_default
 
 __all__ = [
     "CLASS_BOUNDS",
@@ -50,6 +62,11 @@ __all__ = [
     "EMPTY",
     "UNKNOWN",
     "OCCUPIED",
+    "C_PAPER",
+    "RESOLUTION",
+    "K",
+    "T_O",
+    "T_E",
     "learning_rate",
     "error_energy",
     "global_error",
@@ -59,150 +76,20 @@ __all__ = [
 
 #: Hysteresis states of a cell (Fig 12).
 EMPTY, UNKNOWN, OCCUPIED = -1, 0, 1
+#: The defaults of the scenario format's table (:mod:`kit.scenario.fields`):
+#: k of p(M|o) and Fig 12's thresholds.
+K = si_default("model.k")
+T_O, T_E = si_default("model.t_o"), si_default("model.t_e")
 
 
-def _omega(omega):
+def _omega(omega: ArrayLike) -> Real:
     return _check("omega", omega, lambda v: (v > 0) & (v < np.pi), "in (0, pi) rad")
-
-
-# --- Sec. 3-2: time of flight -------------------------------------------------
-
-
-def counter_period(x=0.01, c=343.0):
-    """Clock period T that makes the counter tick once per ``x`` of range.
-
-    .. math:: T = \\frac{2x}{c}
-
-    Achour et al., eq. (1).
-
-    Parameters
-    ----------
-    x : float or array, m
-        Range resolution of one count (the paper: 1 cm).
-    c : float or array, m/s
-        Speed of sound (the paper: 343 m/s at 20 degC).
-
-    Returns
-    -------
-    T : float or array, s
-
-    Examples
-    --------
-    >>> round(counter_period() * 1e6, 2)  # microseconds
-    58.31
-    """
-    return _result(2.0 * _positive("x", x) / _positive("c", c))
-
-
-def time_of_flight(n, period):
-    """Time of flight from the counter's ``n`` pulses.
-
-    .. math:: TOF = T \\cdot N
-
-    Achour et al., eq. (2).
-
-    Parameters
-    ----------
-    n : int or array
-        Counter value, pulses from the emission start to the first echo.
-    period : float or array, s
-        Counter clock period T, eq. (1).
-
-    Returns
-    -------
-    TOF : float or array, s
-
-    Examples
-    --------
-    >>> round(time_of_flight(800, counter_period()) * 1e3, 1)  # 8 m, in ms
-    46.6
-    """
-    return _result(_non_negative("n", n) * _positive("period", period))
-
-
-def range_from_tof(tof, c=343.0):
-    """Range from the time of flight (there and back).
-
-    .. math:: d = \\frac{c \\cdot TOF}{2}
-
-    Achour et al., eq. (3).
-
-    Parameters
-    ----------
-    tof : float or array, s
-    c : float or array, m/s
-
-    Returns
-    -------
-    d : float or array, m
-
-    Examples
-    --------
-    >>> round(range_from_tof(time_of_flight(250, counter_period())), 6)
-    2.5
-    """
-    return _result(_positive("c", c) * _non_negative("tof", tof) / 2.0)
-
-
-def counter_counts(tof, period):
-    """Pulses the counter has counted after ``tof`` seconds (eq. (2) inverted).
-
-    .. math:: N = \\lfloor TOF / T \\rfloor
-
-    The counter only counts whole periods, so the range it reports is
-    quantised to the resolution ``x`` of eq. (1).  Achour et al., eq. (2).
-
-    Parameters
-    ----------
-    tof : float or array, s
-    period : float or array, s
-
-    Returns
-    -------
-    N : int or array of int
-
-    Examples
-    --------
-    >>> T = counter_period()
-    >>> int(counter_counts(time_of_flight(123, T) + 0.5 * T, T))
-    123
-    """
-    ratio = _non_negative("tof", tof) / _positive("period", period)
-    # A tiny allowance so that an exact multiple is not lost to rounding.
-    n = np.floor(ratio * (1 + 1e-12)).astype(np.int64)
-    return int(n) if n.ndim == 0 else n
-
-
-def speed_of_sound(temperature_c):
-    """Speed of sound in dry air at ``temperature_c`` degrees Celsius.
-
-    .. math:: c = 331.3 \\sqrt{1 + T / 273.15}
-
-    The kit's extension: the paper fixes c = 343 m/s at 20 degC (sec. 3-2).
-
-    Parameters
-    ----------
-    temperature_c : float or array, degC
-
-    Returns
-    -------
-    c : float or array, m/s
-
-    Examples
-    --------
-    >>> round(speed_of_sound(20.0), 1)
-    343.2
-    """
-    t = np.asarray(temperature_c, dtype=float)
-    if np.any(~(t > -273.15)):
-        raise ValueError(f"temperature_c must be above -273.15 degC, got {t}")
-    return _result(331.3 * np.sqrt(1.0 + t / 273.15))
 
 
 # --- Sec. 4: the sonar pattern --------------------------------------------------
 
 
-def pe_delta(delta, r, eps, rmin):
+def pe_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike, rmin: ArrayLike) -> Real:
     """Radial profile of the probably-empty region.
 
     .. math:: P_E(\\delta) = 1 - \\left(\\frac{\\delta - R_{min}}{R - \\varepsilon
@@ -247,7 +134,7 @@ def pe_delta(delta, r, eps, rmin):
     return _result(np.where(inside, value, 0.0))
 
 
-def pe_theta(theta, omega):
+def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
     """Angular profile of the probably-empty region.
 
     .. math:: P_E(\\theta) = 1 - \\left(\\frac{2\\theta}{\\omega}\\right)^2
@@ -282,7 +169,14 @@ def pe_theta(theta, omega):
     return _result(np.where(np.abs(theta) <= omega / 2, value, 0.0))
 
 
-def p_empty(delta, theta, r, eps, rmin, omega):
+def p_empty(
+    delta: ArrayLike,
+    theta: ArrayLike,
+    r: ArrayLike,
+    eps: ArrayLike,
+    rmin: ArrayLike,
+    omega: ArrayLike,
+) -> Real:
     """Probability that the point (delta, theta) of the cone is empty.
 
     .. math:: P_E(x, y) = P_E(\\delta) \\cdot P_E(\\theta)
@@ -311,7 +205,7 @@ def p_empty(delta, theta, r, eps, rmin, omega):
     )
 
 
-def po_delta(delta, r, eps):
+def po_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike) -> Real:
     """Radial profile of the probably-occupied band on the beam front.
 
     .. math:: P_O(\\delta) = 1 - \\left(\\frac{\\delta - R}{\\varepsilon}\\right)^2
@@ -347,7 +241,7 @@ def po_delta(delta, r, eps):
     return _result(np.where(np.abs(delta - r) <= eps, value, 0.0))
 
 
-def po_theta(theta, omega):
+def po_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
     """Angular profile of the probably-occupied band.
 
     .. math:: P_O(\\theta) = 1 - \\left(\\frac{2\\theta}{\\omega}\\right)^2
@@ -372,7 +266,9 @@ def po_theta(theta, omega):
     return pe_theta(theta, omega)
 
 
-def p_occupied(delta, theta, r, eps, omega):
+def p_occupied(
+    delta: ArrayLike, theta: ArrayLike, r: ArrayLike, eps: ArrayLike, omega: ArrayLike
+) -> Real:
     """Probability that the point (delta, theta) of the cone is occupied.
 
     .. math:: P_O(x, y) = P_O(\\delta) \\cdot P_O(\\theta)
@@ -402,7 +298,7 @@ def p_occupied(delta, theta, r, eps, omega):
 # --- Sec. 6: the grid update ------------------------------------------------------
 
 
-def measurement_likelihood(pe, po, k=0.9):
+def measurement_likelihood(pe: ArrayLike, po: ArrayLike, k: float = K) -> Real:
     """p(M|o), the probability of the measurement given the cell is occupied.
 
     .. math:: p(M|o) = \\frac{1}{2} + \\frac{k}{2} (P_O - P_E)
@@ -431,13 +327,13 @@ def measurement_likelihood(pe, po, k=0.9):
     >>> measurement_likelihood(0.0, 0.0)      # no information
     0.5
     """
-    k = _check("k", k, lambda v: (v > 0) & (v < 1), "in (0, 1)")
+    k_ = _check("k", k, lambda v: (v > 0) & (v < 1), "in (0, 1)")
     pe = np.asarray(pe, dtype=float)
     po = np.asarray(po, dtype=float)
-    return _result(0.5 + 0.5 * k * (po - pe))
+    return _result(0.5 + 0.5 * k_ * (po - pe))
 
 
-def bayes_update(p, p_m_o):
+def bayes_update(p: ArrayLike, p_m_o: ArrayLike) -> Real:
     """Bayes update of a cell's occupancy probability by one measurement.
 
     .. math:: p(o|M) = \\frac{p(M|o)\\, p_o}{p(M|o)\\, p_o + p(M|E)\\, p_E},
@@ -471,7 +367,7 @@ def bayes_update(p, p_m_o):
     return _result(num / (num + (1.0 - p_m_o) * (1.0 - p)))
 
 
-def certainty(p):
+def certainty(p: ArrayLike) -> Real:
     """Certainty value shown for a cell, from its occupancy probability.
 
     .. math:: v = 2p - 1
@@ -499,7 +395,7 @@ def certainty(p):
 CLASS_BOUNDS = (-0.6, -0.3, 0.0, 0.3, 0.6)
 
 
-def classify(v):
+def classify(v: ArrayLike) -> int | NDArray[np.int64]:
     """The six map classes of sec. 5-2 (Table 3), as integers.
 
     =====  ====================  ==================
@@ -540,7 +436,9 @@ def classify(v):
     return int(out) if out.ndim == 0 else out
 
 
-def hysteresis(state, v, t_o=0.25, t_e=0.1):
+def hysteresis(
+    state: ArrayLike, v: ArrayLike, t_o: float = T_O, t_e: float = T_E
+) -> int | NDArray[np.int8]:
     """The hysteresis comparator of Fig 12 on a cell's certainty value.
 
     From unknown or empty, a cell becomes occupied when v > T_O and is empty

@@ -8,7 +8,7 @@ sonar pattern of sec. 4 (eqs. 4-9) on the cells of its cone, turns it into
 p(M|o) (:func:`kit.equations.measurement_likelihood`), updates the cells with
 the Bayes rule of eq. (13) and passes their certainty values through the
 hysteresis comparator of Fig 12.  Every formula comes from
-:mod:`kit.equations`; this module only decides which cells a reading touches.
+:mod:`kit.equations`; this module applies them to the cells :mod:`kit.cells` finds.
 
 **Which cells are in the cone (the kit's reading).**  A cell is represented
 by its centre, at distance delta and angle theta from the sensor
@@ -74,14 +74,18 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from kit import equations as eq
 from kit import gridfile
-from kit.cells import Cells
+from kit.cells import Cells, Floats, Ints
 from kit.errors import KitError
+from kit.params import count as _count
+from kit.params import flag as _flag
+from kit.params import number as _number
 from kit.scenario.fields import FIELD, si_default
 
 __all__ = ["OccupancyGrid", "UPDATES", "NO_ECHO"]
@@ -96,9 +100,11 @@ NO_ECHO = FIELD["model.no_echo"].choices
 OMEGA = si_default("model.omega")
 
 _CHUNK = 100_000  # bounding-box cells handled at once by integrate_many
+#: Clamping bounds of the log-odds rule, as probabilities (OctoMap's defaults).
+P_MIN, P_MAX = 0.12, 0.97
 
 
-def _logit(p):
+def _logit(p: float | Floats) -> Floats:
     return np.log(p) - np.log1p(-p)
 
 
@@ -171,37 +177,40 @@ class OccupancyGrid(Cells):
 
     def __init__(
         self,
-        cols,
-        rows,
-        cell,
+        cols: int,
+        rows: int,
+        cell: float,
         *,
-        omega=OMEGA,
-        eps=None,
-        rmin=_PAPER["sensor.range_min"],
-        rmax=_PAPER["sensor.range_max"],
-        k=_PAPER["model.k"],
-        update=_PAPER["model.update"],
-        no_echo=_PAPER["model.no_echo"],
-        t_o=_PAPER["model.t_o"],
-        t_e=_PAPER["model.t_e"],
-        p_min=0.12,
-        p_max=0.97,
-        hysteresis=_PAPER["model.hysteresis"],
-        free_footprint=_PAPER["model.free_footprint"],
-        k_e=_PAPER["model.k_e"],
-    ):
+        omega: float = OMEGA,
+        eps: float | None = None,
+        rmin: float = _PAPER["sensor.range_min"],
+        rmax: float = _PAPER["sensor.range_max"],
+        k: float = _PAPER["model.k"],
+        update: str = _PAPER["model.update"],
+        no_echo: str = _PAPER["model.no_echo"],
+        t_o: float = _PAPER["model.t_o"],
+        t_e: float = _PAPER["model.t_e"],
+        p_min: float = P_MIN,
+        p_max: float = P_MAX,
+        hysteresis: bool = _PAPER["model.hysteresis"],
+        free_footprint: bool = _PAPER["model.free_footprint"],
+        k_e: float | None = _PAPER["model.k_e"],
+    ) -> None:
+        positive, unit = (lambda v: v > 0), (lambda v: 0 < v < 1)
         self.cols = _count("cols", cols)
         self.rows = _count("rows", rows)
-        self.cell = _number("cell", cell, lambda v: v > 0, "> 0 m")
+        self.cell = _number("cell", cell, positive, "> 0 m")
         self.omega = _number(
             "omega", omega, lambda v: 0 < v < math.pi, "in (0, pi) rad"
         )
-        self.eps = self.cell if eps is None else _number("eps", eps, _POSITIVE, "> 0 m")
+        self.eps = (
+            self.cell if eps is None else _number("eps", eps, lambda v: v > 0, "> 0 m")
+        )
         self.rmin = _number("rmin", rmin, lambda v: v >= 0, ">= 0 m")
         self.rmax = _number("rmax", rmax)
         if not self.rmax > self.rmin:
             raise ValueError(f"rmax must be > rmin, got rmax={rmax!r}, rmin={rmin!r}")
-        self.k = _number("k", k, _UNIT, "in (0, 1)")
+        self.k = _number("k", k, unit, "in (0, 1)")
         update = dict(FIELD["model.update"].aliases).get(update, update)
         if update not in UPDATES:
             raise ValueError(f"update must be one of {UPDATES}, got {update!r}")
@@ -218,7 +227,9 @@ class OccupancyGrid(Cells):
         self.hysteresis = _flag("hysteresis", hysteresis)
         self.free_footprint = _flag("free_footprint", free_footprint)
         self.k_e = (
-            None if k_e is None else _number("k_e", k_e, _UNIT, "in (0, 1) or None")
+            None
+            if k_e is None
+            else _number("k_e", k_e, lambda v: 0 < v < 1, "in (0, 1) or None")
         )
         self.l_min = float(_logit(self.p_min))
         self.l_max = float(_logit(self.p_max))
@@ -236,26 +247,26 @@ class OccupancyGrid(Cells):
     # --- views -------------------------------------------------------------------
 
     @property
-    def v(self):
+    def v(self) -> Floats:
         """Certainty values v = 2p - 1 (:func:`kit.equations.certainty`)."""
-        return eq.certainty(self.p)
+        return np.asarray(eq.certainty(self.p))
 
     @property
-    def classes(self):
+    def classes(self) -> NDArray[np.int64]:
         """The six classes of Table 3 and 0 unknown (:func:`kit.equations.classify`)."""
-        return eq.classify(self.v)
+        return np.asarray(eq.classify(self.v))
 
     @property
-    def model(self):
+    def model(self) -> dict[str, Any]:
         """The model parameters, as a dict ready to pass to the constructor."""
         return {name: getattr(self, name) for name in gridfile.MODEL}
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int, int]:
         """``(rows, cols)``, the shape of :attr:`p`."""
         return (self.rows, self.cols)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (
             f"OccupancyGrid({self.cols}, {self.rows}, {self.cell!r}, "
             + ", ".join(f"{k}={v!r}" for k, v in self.model.items())
@@ -264,7 +275,7 @@ class OccupancyGrid(Cells):
 
     # --- readings ------------------------------------------------------------
 
-    def integrate(self, x, y, bearing, r):
+    def integrate(self, x: float, y: float, bearing: float, r: float | None) -> None:
         """Integrate one reading: project its cone and update its cells.
 
         The cells of the cone (see the module's notes) get p(M|o) from eqs.
@@ -307,7 +318,9 @@ class OccupancyGrid(Cells):
         pmo, informed = self._evidence(delta, theta, r_pe, echo)
         self._update(index[informed], pmo)
 
-    def integrate_many(self, xs, ys, bearings, rs):
+    def integrate_many(
+        self, xs: ArrayLike, ys: ArrayLike, bearings: ArrayLike, rs: ArrayLike
+    ) -> None:
         """Integrate readings in order; the same result as :meth:`integrate` on each.
 
         The cones' geometry and p(M|o) are computed for many readings at once;
@@ -352,7 +365,9 @@ class OccupancyGrid(Cells):
             )
             self._update_many(flat[informed], pmo)
 
-    def arc_cells(self, x, y, bearing, r, n=4):
+    def arc_cells(
+        self, x: float, y: float, bearing: float, r: float, n: int = 4
+    ) -> tuple[Ints, Ints]:
         """The ``n`` cells spread across the cone's arc at range ``r``.
 
         The arc is cut in ``n`` equal sectors across ``[-omega/2, omega/2]``;
@@ -397,7 +412,7 @@ class OccupancyGrid(Cells):
             _number("x", x), _number("y", y), _number("bearing", bearing), r, n
         )
 
-    def visit(self, x0, y0, x1, y1):
+    def visit(self, x0: float, y0: float, x1: float, y1: float) -> None:
         """The robot's centre went from ``(x0, y0)`` to ``(x1, y1)`` (m).
 
         With ``free_footprint`` the cells of that straight path
@@ -484,7 +499,9 @@ class OccupancyGrid(Cells):
 
     # --- the work ------------------------------------------------------------
 
-    def _readings(self, xs, ys, bearings, rs):
+    def _readings(
+        self, xs: ArrayLike, ys: ArrayLike, bearings: ArrayLike, rs: ArrayLike
+    ) -> tuple[Floats, Floats, Floats, Floats, Floats, NDArray[np.bool_]]:
         """Validate readings; keep those to integrate with their cones' ranges."""
         xs = np.asarray(xs, dtype=float).ravel()
         ys = np.asarray(ys, dtype=float).ravel()
@@ -509,15 +526,21 @@ class OccupancyGrid(Cells):
         r_out = np.where(echo, rs + self.eps, self.rmax)
         return xs[keep], ys[keep], bs[keep], r_pe[keep], r_out[keep], echo[keep]
 
-    def _evidence(self, delta, theta, r_pe, echo):
+    def _evidence(
+        self,
+        delta: Floats,
+        theta: Floats,
+        r_pe: float | Floats,
+        echo: bool | NDArray[np.bool_],
+    ) -> tuple[Floats, NDArray[np.bool_]]:
         """p(M|o) of the cells with some evidence, and which cells those are.
 
         Eqs. (4) and (7) are the products of eqs. (5), (6) and (8), (9); the
         angular profiles (6) and (9) are the same function, computed once.
         """
-        p_theta = eq.pe_theta(theta, self.omega)  # eqs. (6) and (9)
-        pe = eq.pe_delta(delta, r_pe, self.eps, self.rmin) * p_theta  # eq. (4)
-        po = eq.po_delta(delta, r_pe, self.eps) * p_theta  # eq. (7)
+        p_theta = np.asarray(eq.pe_theta(theta, self.omega))  # eqs. (6) and (9)
+        pe = np.asarray(eq.pe_delta(delta, r_pe, self.eps, self.rmin)) * p_theta  # (4)
+        po = np.asarray(eq.po_delta(delta, r_pe, self.eps)) * p_theta  # eq. (7)
         if isinstance(echo, np.ndarray):
             po = np.where(echo, po, 0.0)
         elif not echo:
@@ -527,7 +550,7 @@ class OccupancyGrid(Cells):
         pmo = eq.measurement_likelihood(pe, po[informed], self.k)
         return np.asarray(pmo, dtype=float), informed
 
-    def _update(self, idx, pmo):
+    def _update(self, idx: Ints, pmo: Floats) -> None:
         """Update the distinct cells ``idx`` (flat indices) by one measurement each."""
         p = self.p.reshape(-1)
         state = self.state.reshape(-1)
@@ -539,6 +562,7 @@ class OccupancyGrid(Cells):
             held = before if self.hysteresis else eq.UNKNOWN
             after = eq.hysteresis(held, eq.certainty(p_new), self.t_o, self.t_e)
         else:
+            assert self.l is not None  # made by __init__ for the log-odds rule
             lo = self.l.reshape(-1)
             l_new = np.clip(lo[idx] + _logit(pmo), self.l_min, self.l_max)
             lo[idx] = l_new
@@ -547,7 +571,7 @@ class OccupancyGrid(Cells):
         state[idx] = after
         self.flips.reshape(-1)[idx] += (before != eq.UNKNOWN) & (after != before)
 
-    def _update_many(self, flat, pmo):
+    def _update_many(self, flat: Ints, pmo: Floats) -> None:
         """Apply measurements given cone after cone, in the order they come.
 
         A cell's k-th measurement only depends on its (k-1)-th, so all the
@@ -569,45 +593,3 @@ class OccupancyGrid(Cells):
         for k in range(bounds.size - 1):
             sel = by_rank[bounds[k] : bounds[k + 1]]
             self._update(flat[sel], pmo[sel])
-
-
-def _POSITIVE(v: float) -> bool:
-    return v > 0
-
-
-def _UNIT(v: float) -> bool:
-    return 0 < v < 1
-
-
-def _number(
-    name: str,
-    value: object,
-    ok: Callable[[float], bool] | None = None,
-    expected: str = "",
-) -> float:
-    """``value`` as a finite float, for which ``ok`` holds if given."""
-    try:
-        number = float(value)  # type: ignore[arg-type]  # any object: float() says
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if ok is not None and not ok(number):
-        raise ValueError(f"{name} must be {expected}, got {value!r}")
-    return number
-
-
-def _flag(name: str, value: object) -> bool:
-    if not isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def _count(name, value):
-    try:
-        ok = not isinstance(value, bool) and int(value) == value and value >= 1
-    except (TypeError, ValueError, OverflowError):
-        ok = False
-    if not ok:
-        raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
-    return int(value)

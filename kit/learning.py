@@ -10,11 +10,15 @@ also importable from :mod:`kit.equations`, beside the sensor and map equations.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from kit.params import Real
 from kit.params import positive as _positive
 from kit.params import result as _result
 
 __all__ = [
+    "K",
+    "LAMBDA",
     "learning_rate",
     "error_energy",
     "global_error",
@@ -22,8 +26,13 @@ __all__ = [
     "apply_step",
 ]
 
+#: K of the learning rate eta = K / I (sec. 5-1, after the paper's ref. [21]).
+K = 2.0
+#: The momentum constant lambda of eq. (10) (sec. 5-1).
+LAMBDA = 0.8
 
-def learning_rate(n_inputs, k=2.0):
+
+def learning_rate(n_inputs: ArrayLike, k: ArrayLike = K) -> Real:
     """Learning rate of a neurone with ``n_inputs`` inputs.
 
     .. math:: \\eta = \\frac{K}{I}
@@ -49,7 +58,7 @@ def learning_rate(n_inputs, k=2.0):
     return _result(np.asarray(k, dtype=float) / _positive("n_inputs", n_inputs))
 
 
-def error_energy(y, d):
+def error_energy(y: ArrayLike, d: ArrayLike) -> Real:
     """Instantaneous error energy of the output layer for one pattern.
 
     .. math:: E(n) = \\frac{1}{2} \\sum_j (y_j - d_j)^2
@@ -74,7 +83,7 @@ def error_energy(y, d):
     return _result(0.5 * np.sum(e * e, axis=-1))
 
 
-def global_error(energies):
+def global_error(energies: ArrayLike) -> float:
     """Global error of an epoch: the mean of the patterns' error energies.
 
     .. math:: E_G = \\frac{1}{N} \\sum_{n=1}^{N} E(n)
@@ -98,7 +107,13 @@ def global_error(energies):
     return float(np.mean(np.asarray(energies, dtype=float)))
 
 
-def momentum_step(dw_prev, eta, delta, y, lam=0.8):
+def momentum_step(
+    dw_prev: ArrayLike,
+    eta: Real,
+    delta: ArrayLike,
+    y: ArrayLike,
+    lam: float = LAMBDA,
+) -> NDArray[np.float64]:
     """Weight change of a layer by back-propagation with momentum.
 
     .. math:: \\Delta w_{ji}(t+1) = \\eta\\, \\delta_j(t)\\, y_i(t)
@@ -135,7 +150,7 @@ def momentum_step(dw_prev, eta, delta, y, lam=0.8):
     )
 
 
-def apply_step(w, dw):
+def apply_step(w: ArrayLike, dw: ArrayLike) -> NDArray[np.float64]:
     """Apply a weight change.
 
     .. math:: w_{ji}(t+1) = w_{ji}(t) + \\Delta w_{ji}(t+1)

@@ -5,6 +5,9 @@
 parameter's range with a fast path for plain numbers (the grid calls the
 equations on every reading, where NumPy's checks on a scalar would cost more
 than the arithmetic) and turn a 0-d result back into a Python float.
+:func:`number`, :func:`count` and :func:`flag` check the scalar parameters
+of :class:`kit.grid.OccupancyGrid` and its methods, whose messages show the
+value as given.
 
 Examples
 --------
@@ -18,13 +21,16 @@ ValueError: x must be > 0, got [1. 0.]
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Real", "check", "positive", "non_negative", "result"]
+__all__ = [
+    "Real", "check", "positive", "non_negative", "result", "number", "count", "flag",
+]  # fmt: skip
 
 #: What the equations return: a Python float for a scalar, else an array.
 Real: TypeAlias = float | NDArray[np.float64]
@@ -64,3 +70,48 @@ def result(x: ArrayLike) -> Any:
     """
     x = np.asarray(x)
     return float(x) if x.ndim == 0 and x.dtype.kind == "f" else x
+
+
+def number(
+    name: str,
+    value: Any,
+    ok: Callable[[float], bool] | None = None,
+    expected: str = "",
+) -> float:
+    """``value`` (anything a user passed) as a finite float, for which ``ok``
+    holds if given; else ``ValueError("NAME must be EXPECTED, got VALUE")``.
+
+    >>> number("cell", "0.2", lambda v: v > 0, "> 0 m")
+    0.2
+    >>> number("cell", 0, lambda v: v > 0, "> 0 m")
+    Traceback (most recent call last):
+    ...
+    ValueError: cell must be > 0 m, got 0
+    """
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if ok is not None and not ok(x):
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    return x
+
+
+def flag(name: str, value: object) -> bool:
+    """``value`` checked to be a bool (NumPy's included)."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def count(name: str, value: Any) -> int:
+    """``value`` checked to be a whole number >= 1 (not a bool)."""
+    try:
+        ok = not isinstance(value, bool) and int(value) == value and value >= 1
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+    return int(value)
