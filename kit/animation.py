@@ -17,13 +17,28 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from kit.controller import TURN_OF
 from kit.rig.events import HALF_PI, PAN
+
+if TYPE_CHECKING:
+    from matplotlib.animation import FuncAnimation
+    from matplotlib.artist import Artist
+
+    from kit.grid import OccupancyGrid
+    from kit.rig import Reading
+    from kit.scenario import Scenario
+    from kit.sim import RunResult
+
+#: A cone of one position: its bearing (rad) and averaged range (m, None: no echo).
+Cone = tuple[float, float | None]
 
 #: The cones' colours (right, ahead, left), as lesson 00 draws them.
 CONE_COLOURS = {"right": "tab:orange", "ahead": "tab:green", "left": "tab:purple"}
@@ -61,7 +76,7 @@ class Position:
     y: float
     heading: float
     scan: int
-    cones: dict
+    cones: dict[str, Cone]
     decision: str
     v: np.ndarray | None = None
 
@@ -79,9 +94,9 @@ def decision_of(h0: float, h1: float) -> str:
     return {0: "ahead", 1: "left", -1: "right", 2: "back", -2: "back"}[quarter]
 
 
-def _cones(readings) -> dict:
+def _cones(readings: Sequence[Reading]) -> dict[str, Cone]:
     """The three cones of one position, as the controller averages them."""
-    cones = {}
+    cones: dict[str, Cone] = {}
     for name, pan in PAN.items():
         pings = [r for r in readings if abs(r.pan - pan) < 1e-6]
         if not pings:
@@ -92,14 +107,15 @@ def _cones(readings) -> dict:
     return cones
 
 
-def replay(result, keep=None) -> list[Position]:
+def replay(result: RunResult, keep: Collection[int] | None = None) -> list[Position]:
     """The positions of ``result`` (a :class:`kit.sim.RunResult`), replayed
     into a fresh grid of the run's model; ``keep`` (a set of trajectory rows,
     default all) are the positions whose map is kept in ``Position.v``."""
     from kit.grid import OccupancyGrid
 
-    g = result.grid
-    grid = OccupancyGrid(g.cols, g.rows, g.cell, **dict(result.scenario.model))
+    g = cast("OccupancyGrid", result.grid)
+    model = cast("Scenario", result.scenario).model
+    grid = OccupancyGrid(g.cols, g.rows, g.cell, **dict(model))
     traj = np.asarray(result.trajectory, dtype=float)
     times = [r.t for r in result.readings]
     starts = np.searchsorted(times, traj[:, 0], side="left")
@@ -147,7 +163,7 @@ class Scene:
     arrow, the title) to frame ``k``; ``moving`` lists them, in drawing
     order."""
 
-    def __init__(self, result, rows: list[int]):
+    def __init__(self, result: RunResult, rows: list[int]) -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.collections import LineCollection
         from matplotlib.figure import Figure
@@ -156,14 +172,16 @@ class Scene:
         self.result, self.rows, self.n = result, rows, len(result.trajectory)
         self.positions = {p.index: p for p in replay(result, keep=set(rows))}
         self.traj = np.asarray(result.trajectory, dtype=float)
-        g = result.grid
+        g = cast("OccupancyGrid", result.grid)
+        scenario = cast("Scenario", result.scenario)
+        self.name = scenario.name
         width, height = g.cols * g.cell, g.rows * g.cell
         self.omega = math.degrees(g.omega)
         self.size = 1.2 * g.cell
         self.fig = Figure(
             figsize=(8.0, 6.4 * height / width + 0.7), dpi=72, layout="constrained"
         )
-        FigureCanvasAgg(self.fig)
+        self.canvas = FigureCanvasAgg(self.fig)
         ax = self.ax = self.fig.add_subplot(1, 1, 1)
         self.image = ax.imshow(
             np.zeros((g.rows, g.cols)),
@@ -175,18 +193,19 @@ class Scene:
             interpolation="nearest",
         )
         self.walls = ax.add_collection(
-            LineCollection(result.scenario.world.segments(), colors="k", lw=0.8)
+            LineCollection(scenario.world.segments(), colors="k", lw=0.8)
         )
         (self.path,) = ax.plot([], [], "-", color="gold", lw=1.5)
         self.cones = {
-            name: ax.add_patch(
-                Wedge((0, 0), 1, 0, 1, facecolor=colour, edgecolor=colour, alpha=0.45)
-            )
+            name: Wedge((0, 0), 1, 0, 1, facecolor=colour, edgecolor=colour, alpha=0.45)
             for name, colour in CONE_COLOURS.items()
         }
-        self.robot = ax.add_patch(
-            Polygon(np.zeros((3, 2)), closed=True, facecolor="gold", edgecolor="k")
+        for wedge in self.cones.values():
+            ax.add_patch(wedge)
+        self.robot = Polygon(
+            np.zeros((3, 2)), closed=True, facecolor="gold", edgecolor="k"
         )
+        ax.add_patch(self.robot)
         self.arrow = ax.annotate(
             "",
             (0, 0),
@@ -199,7 +218,7 @@ class Scene:
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         self.fig.colorbar(self.image, ax=ax, shrink=0.8, label="v = 2p - 1")
-        self.moving = [
+        self.moving: list[Artist] = [
             self.image,
             self.walls,
             self.path,
@@ -209,7 +228,7 @@ class Scene:
             ax.title,
         ]
 
-    def draw(self, k: int) -> list:
+    def draw(self, k: int) -> list[Artist]:
         p = self.positions[self.rows[k]]
         self.image.set_data(p.v)
         self.path.set_data(self.traj[: p.index + 1, 1], self.traj[: p.index + 1, 2])
@@ -231,13 +250,19 @@ class Scene:
             self.arrow.set_position((p.x, p.y))
         self.arrow.set_visible(p.decision in TURN_OF)
         self.ax.set_title(
-            f"{self.result.scenario.name}: position {p.index + 1} of {self.n}, "
+            f"{self.name}: position {p.index + 1} of {self.n}, "
             f"scan {p.scan + 1}; NN1: {p.decision}"
         )
         return self.moving
 
 
-def animate(result, *, max_frames: int = MAX_FRAMES, every: int | None = None, fps=8):
+def animate(
+    result: RunResult,
+    *,
+    max_frames: int = MAX_FRAMES,
+    every: int | None = None,
+    fps: float = 8,
+) -> FuncAnimation:
     """A :class:`matplotlib.animation.FuncAnimation` of the run ``result``
     (for a notebook: ``HTML(animate(result).to_jshtml())``)."""
     from matplotlib.animation import FuncAnimation
@@ -263,7 +288,7 @@ BUTTONS = {
 }
 
 
-def to_html(result, *, max_frames: int = MAX_FRAMES, fps: int = 8) -> str:
+def to_html(result: RunResult, *, max_frames: int = MAX_FRAMES, fps: int = 8) -> str:
     """The run as an HTML player (Matplotlib's ``to_jshtml``), working offline:
     its Font Awesome stylesheet, loaded from a CDN, is left out and the
     buttons' icons are plain characters.  In a notebook:
@@ -275,11 +300,13 @@ def to_html(result, *, max_frames: int = MAX_FRAMES, fps: int = 8) -> str:
     return html
 
 
-def frames(result, *, max_frames: int = MAX_FRAMES, every: int | None = None):
+def frames(
+    result: RunResult, *, max_frames: int = MAX_FRAMES, every: int | None = None
+) -> Iterator[NDArray[np.uint8]]:
     """The frames of the run, as RGB arrays: the still parts of the figure
     drawn once, the moving ones drawn on them frame by frame (blitting)."""
     scene = Scene(result, frame_rows(len(result.trajectory), max_frames, every))
-    canvas = scene.fig.canvas
+    canvas = scene.canvas
     scene.draw(0)
     for artist in scene.moving:
         artist.set_animated(True)
@@ -294,7 +321,7 @@ def frames(result, *, max_frames: int = MAX_FRAMES, every: int | None = None):
 
 
 def write(
-    result, out: str | Path, *, max_frames: int = MAX_FRAMES, fps: int = 8
+    result: RunResult, out: str | Path, *, max_frames: int = MAX_FRAMES, fps: int = 8
 ) -> list[Path]:
     """Write ``run.gif`` (Pillow) into the folder ``out``, and ``run.mp4``
     too when ffmpeg is on the PATH; return their paths."""

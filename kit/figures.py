@@ -30,8 +30,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike, NDArray
 
-from kit.files import atomic_write
+from kit.files import PathLike, atomic_write
 
 __all__ = [
     "SYMBOLS",
@@ -57,7 +58,7 @@ SYMBOLS = {
 }
 
 
-def _save(fig: Figure, path, dpi=110) -> Path | None:
+def _save(fig: Figure, path: PathLike | None, dpi: int = 110) -> Path | None:
     if path is None:
         return None
     FigureCanvasAgg(fig)
@@ -65,7 +66,7 @@ def _save(fig: Figure, path, dpi=110) -> Path | None:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi))
 
 
-def _cells(points, cell):
+def _cells(points: ArrayLike, cell: float) -> NDArray[np.float64]:
     """Metres to cell units (1 unit = 1 cell side)."""
     return np.asarray(points, dtype=float) / float(cell)
 
@@ -94,7 +95,7 @@ def map2d(
     segments: np.ndarray | None = None,
     collisions: np.ndarray | None = None,
     title: str | None = None,
-    path=None,
+    path: PathLike | None = None,
 ) -> Figure:
     """The paper's symbol map (Fig (b)/(g)) with the trajectory (Fig (a)/(e)).
 
@@ -211,7 +212,9 @@ def map2d(
     return fig
 
 
-def map3d(v: np.ndarray, *, title: str | None = None, path=None) -> Figure:
+def map3d(
+    v: np.ndarray, *, title: str | None = None, path: PathLike | None = None
+) -> Figure:
     """The 3D view (Fig (c)/(h)): peaks occupied, valleys empty, flat unknown.
 
     Parameters
@@ -265,7 +268,7 @@ def truth_figure(
     *,
     segments: np.ndarray | None = None,
     title: str | None = None,
-    path=None,
+    path: PathLike | None = None,
 ) -> Figure:
     """The ground truth raster (what :func:`kit.metrics.rasterize` gives).
 
@@ -314,7 +317,7 @@ def timeline(
     *,
     durations: dict[str, np.ndarray] | None = None,
     title: str | None = None,
-    path=None,
+    path: PathLike | None = None,
 ) -> Figure:
     """One position's scan on a time axis: emissions, echoes, steps, moves.
 
@@ -337,7 +340,7 @@ def timeline(
     ['echo', 'emit']
     """
     t = np.asarray(t, dtype=float) / 1e6
-    kind = np.asarray(kind)
+    names = np.asarray(kind)
     t0 = float(t.min()) if t.size else 0.0
     t = t - t0
     fig = Figure(figsize=(10.0, 4.2))
@@ -349,7 +352,7 @@ def timeline(
     )  # fmt: skip
     durations = durations or {}
     for i, name in enumerate(rows):
-        sel = kind == name
+        sel = names == name
         if not np.any(sel):
             continue
         times = t[sel]
@@ -364,8 +367,8 @@ def timeline(
         else:
             ax.vlines(times, y - 0.3, y + 0.3, color=colours[name], lw=1.0)
     # Time of flight: a bar from each emission to its echo (or silence).
-    em = np.nonzero(kind == "emit")[0]
-    ends = np.nonzero((kind == "echo") | (kind == "silence"))[0]
+    em = np.nonzero(names == "emit")[0]
+    ends = np.nonzero((names == "echo") | (names == "silence"))[0]
     y = len(rows) - 1
     for e in em:
         later = ends[ends > e]
@@ -441,7 +444,7 @@ def hysteresis_figure(
     t_o: float | None = None,
     trajectory: np.ndarray | None = None,
     title: str | None = None,
-    path=None,
+    path: PathLike | None = None,
 ) -> Figure:
     """Fig 12's comparator made visible: its state beside NN2's classes.
 
@@ -496,7 +499,7 @@ def hysteresis_figure(
         ListedColormap(_CLASS_COLOURS),
         BoundaryNorm(np.arange(-3.5, 4.5), 7),
     )
-    key = fig.colorbar(im, cax=axes[0].inset_axes([1.03, 0.0, 0.04, 1.0]))
+    key = fig.colorbar(im, cax=axes[0].inset_axes((1.03, 0.0, 0.04, 1.0)))
     key.set_ticks(range(-3, 4))
     key.ax.set_yticklabels(["high E", "fair E", "weak E", "unknown", "weak O", "fair O",
                             "high O"], fontsize=7)  # fmt: skip
@@ -526,7 +529,7 @@ def hysteresis_figure(
     )
     # The colour bar in an inset, so that the three panels keep one size.
     bar = fig.colorbar(
-        im, cax=axes[2].inset_axes([1.03, 0.0, 0.04, 1.0]), label="flips"
+        im, cax=axes[2].inset_axes((1.03, 0.0, 0.04, 1.0)), label="flips"
     )
     if top < 12:
         bar.set_ticks(range(1, top + 1))

@@ -20,13 +20,17 @@ import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import BinaryIO
 
 from kit.errors import KitError
 
-__all__ = ["atomic_write", "open_regular", "read_regular"]
+__all__ = ["PathLike", "atomic_write", "open_regular", "read_regular"]
+
+#: A file name: text or an :class:`os.PathLike` (a :class:`pathlib.Path`).
+PathLike = str | os.PathLike[str]
 
 
-def open_regular(path, what: str = "file"):
+def open_regular(path: PathLike, what: str = "file") -> BinaryIO:
     """``path`` opened for reading in binary, once it is known to be a regular
     file (opened without blocking, then ``fstat``); its size is ``st_size``.
 
@@ -51,7 +55,9 @@ def open_regular(path, what: str = "file"):
     return os.fdopen(fd, "rb")
 
 
-def read_regular(path, cap: int, what: str = "file", limit: str = "") -> bytes:
+def read_regular(
+    path: PathLike, cap: int, what: str = "file", limit: str = ""
+) -> bytes:
     """The bytes of the regular file ``path`` (:func:`open_regular`), refused
     when more than ``cap`` (``limit`` names the constant in the message).
 
@@ -84,7 +90,7 @@ _KINDS = {
 }
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[str], None]) -> Path:
+def atomic_write(path: PathLike, write: Callable[[str], object]) -> Path:
     """Write a file atomically: ``write(tmp)`` then ``os.replace(tmp, path)``.
 
     A run killed half-way leaves either the old file or the new one, never a

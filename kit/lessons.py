@@ -23,6 +23,12 @@ import pkgutil
 import sys
 import traceback
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TypeVar, overload
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 #: The tests' mode: small sizes, one static plot per slider (``KIT_FAST=1``).
 FAST = os.environ.get("KIT_FAST") == "1"
@@ -43,7 +49,7 @@ def setup() -> None:
 _REDRAWS = [0]
 
 
-def _cell() -> tuple:
+def _cell() -> tuple[object, int]:
     """Which output is being written: the notebook cell being run (None
     outside IPython) and the slider redraw within it."""
     shell = sys.modules.get("IPython")
@@ -51,7 +57,15 @@ def _cell() -> tuple:
     return getattr(ip, "execution_count", None), _REDRAWS[0]
 
 
-def student_or_reference(*functions: Callable):
+@overload
+def student_or_reference(fn: F, /) -> F: ...
+@overload
+def student_or_reference(
+    first: Callable[..., Any], second: Callable[..., Any], /, *more: Callable[..., Any]
+) -> tuple[Callable[..., Any], ...]: ...
+def student_or_reference(
+    *functions: Callable[..., Any],
+) -> Callable[..., Any] | tuple[Callable[..., Any], ...]:
     """The student's ``functions``, each falling back on the kit's reference
     while it is still a stub.
 
@@ -78,14 +92,14 @@ def student_or_reference(*functions: Callable):
     return out[0] if len(out) == 1 else out
 
 
-def _fallback(fn: Callable) -> Callable:
+def _fallback(fn: Callable[..., Any]) -> Callable[..., Any]:
     if not hasattr(fn, "__kit_reference__"):  # KIT_GRADE=reference: the kit's own
         return fn
     module, name = sys.modules.get(fn.__module__), fn.__name__
-    told: set = set()
+    told: set[tuple[object, int]] = set()
 
     @functools.wraps(fn)
-    def call(*args, **kwargs):
+    def call(*args: Any, **kwargs: Any) -> Any:
         student = getattr(module, name, fn) if module else fn
         try:
             return student(*args, **kwargs)
@@ -109,7 +123,9 @@ def _not_written(name: str, exc: NotImplementedError) -> str:
     return f"`{name}` is not written yet: " + (why or "it raises NotImplementedError")
 
 
-def sliders(plot: Callable, **ranges: tuple[float, float, float, float]) -> None:
+def sliders(
+    plot: Callable[..., Any], **ranges: tuple[float, float, float, float]
+) -> None:
     """Draw ``plot(**values)`` with one slider per ``(min, max, step, value)``.
 
     Once, at the given values, when ipywidgets is missing or in fast or
@@ -133,7 +149,7 @@ def sliders(plot: Callable, **ranges: tuple[float, float, float, float]) -> None
     }
 
     @functools.wraps(plot)
-    def redraw(**values):
+    def redraw(**values: float) -> None:
         _REDRAWS[0] += 1  # a new output: a stub says so again
         try:
             plot(**values)
@@ -144,7 +160,7 @@ def sliders(plot: Callable, **ranges: tuple[float, float, float, float]) -> None
     widgets.interact(redraw, **controls)
 
 
-def show(fig) -> None:
+def show(fig: Figure) -> None:
     """Display a Matplotlib Figure made without pyplot (kit.report's figures)."""
     from IPython.display import Image, display
 

@@ -31,10 +31,17 @@ scores NN1's decisions, and the rule "any input > 0", against it.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from kit.equations import EMPTY
+from kit.equations import OCCUPIED as _OCCUPIED
 from kit.errors import KitError
+
+if TYPE_CHECKING:
+    from kit.world import World
 
 __all__ = [
     "FREE",
@@ -48,13 +55,24 @@ __all__ = [
     "nn1_scores",
 ]
 
-FREE, EXCLUDED, OCCUPIED, UNSEEABLE = -1, 0, 1, 2
+# FREE and OCCUPIED are the hysteresis states, so that state == truth compares.
+FREE, EXCLUDED, OCCUPIED, UNSEEABLE = EMPTY, 0, _OCCUPIED, 2
+
+
+class Map(Protocol):
+    """What :func:`evaluate` reads of a map (:class:`kit.grid.OccupancyGrid`)."""
+
+    p: NDArray[np.float64]
+    state: NDArray[np.int8]
+
 
 #: Probabilities are clipped to [P_CLIP, 1 - P_CLIP] in the cross-entropy.
 P_CLIP = 1e-6
 
 
-def _crossed(a, b, cols, rows, cell):
+def _crossed(
+    a: ArrayLike, b: ArrayLike, cols: int, rows: int, cell: float
+) -> NDArray[np.bool_]:
     """``(rows, cols)`` bool: the cells a segment ``a -> b`` passes through.
 
     The segment is cut at every grid line it crosses (once where it passes
@@ -87,7 +105,7 @@ def _crossed(a, b, cols, rows, cell):
     return out
 
 
-def rasterize(world, cols, rows, cell) -> np.ndarray:
+def rasterize(world: World, cols: int, rows: int, cell: float) -> NDArray[np.int8]:
     """The true map of ``world`` on a grid of ``rows`` x ``cols`` cells.
 
     A cell is OCCUPIED (+1) when a surface of ``world.segments()`` passes
@@ -154,17 +172,17 @@ def rasterize(world, cols, rows, cell) -> np.ndarray:
     return truth
 
 
-def _edge_key(a, b):
+def _edge_key(a: ArrayLike, b: ArrayLike) -> tuple[tuple[float, ...], ...]:
     """An undirected segment, as a hashable key (rounded to 1e-9 m)."""
     pa, pb = (tuple(np.round(np.asarray(q, float), 9).tolist()) for q in (a, b))
     return (pa, pb) if pa <= pb else (pb, pa)
 
 
-def _low_edges(world) -> set:
+def _low_edges(world: World) -> set[tuple[tuple[float, ...], ...]]:
     """Edges of the obstacles whose top is below the sensor (unseen by the beam)."""
     sensor = getattr(world, "sensor", None)
     h = getattr(sensor, "height", None)
-    out = set()
+    out: set[tuple[tuple[float, ...], ...]] = set()
     if h is None:
         return out
     for ob in getattr(world, "obstacles", ()):
@@ -177,7 +195,7 @@ def _low_edges(world) -> set:
     return out
 
 
-def dilate(mask) -> np.ndarray:
+def dilate(mask: ArrayLike) -> NDArray[np.bool_]:
     """Cells within one cell (8-neighbourhood, Chebyshev distance 1) of ``mask``.
 
     Examples
@@ -198,11 +216,11 @@ def dilate(mask) -> np.ndarray:
     return out
 
 
-def _ratio(num, den) -> float:
+def _ratio(num: Any, den: Any) -> float:
     return float(num) / float(den) if den else float("nan")
 
 
-def evaluate(grid, truth) -> dict[str, float]:
+def evaluate(grid: Map, truth: ArrayLike) -> dict[str, float]:
     """Scores of a map against the truth of :func:`rasterize`.
 
     Cells scored are the free and occupied cells of the truth
@@ -299,7 +317,7 @@ def evaluate(grid, truth) -> dict[str, float]:
     }
 
 
-def _f1(precision, recall) -> float:
+def _f1(precision: float, recall: float) -> float:
     if math.isnan(precision) or math.isnan(recall):
         return float("nan")
     if precision + recall == 0:
@@ -311,8 +329,15 @@ def _f1(precision, recall) -> float:
 
 
 def obstructed(
-    world, x, y, bearings, safety, fov, rays=25, segments=None
-) -> np.ndarray:
+    world: World,
+    x: float,
+    y: float,
+    bearings: ArrayLike,
+    safety: float,
+    fov: float,
+    rays: int = 25,
+    segments: ArrayLike | None = None,
+) -> NDArray[np.bool_]:
     """The truth of NN1's question: is a surface within ``safety`` in each cone?
 
     For each cone, rays are cast from ``(x, y)`` across the sensor's fan
@@ -367,7 +392,9 @@ def obstructed(
     return t.reshape(len(b), -1).min(axis=1) <= safety
 
 
-def nn1_scores(inputs, nn1, threshold, truth) -> dict:
+def nn1_scores(
+    inputs: ArrayLike, nn1: ArrayLike, threshold: ArrayLike, truth: ArrayLike
+) -> dict[str, Any]:
     """NN1's decisions, and the rule "any input > 0", scored against the truth.
 
     Parameters
@@ -405,7 +432,7 @@ def nn1_scores(inputs, nn1, threshold, truth) -> dict:
     t = np.asarray(truth, dtype=bool).reshape(-1, 3)
     n = len(x)
 
-    def confusion(answer):
+    def confusion(answer: NDArray[np.bool_]) -> dict[str, dict[str, int]]:
         return {
             ("obstructed" if tv else "free"): {
                 "obstructed": int((t == tv)[answer].sum()),
@@ -428,7 +455,9 @@ def nn1_scores(inputs, nn1, threshold, truth) -> dict:
     }
 
 
-def path_cells(trajectory, cols, rows, cell) -> np.ndarray:
+def path_cells(
+    trajectory: ArrayLike, cols: int, rows: int, cell: float
+) -> NDArray[np.bool_]:
     """``(rows, cols)`` bool: the cells the robot's centre passed through.
 
     ``trajectory`` rows are ``t, x, y, heading, scan`` (m), as

@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from kit.figures import (
     SYMBOLS,
@@ -32,7 +34,12 @@ from kit.figures import (
     timeline,
     truth_figure,
 )
-from kit.files import atomic_write
+from kit.files import PathLike, atomic_write
+
+if TYPE_CHECKING:
+    from kit.grid import OccupancyGrid
+    from kit.scenario import Scenario
+    from kit.sim import RunResult
 
 __all__ = [
     "SYMBOLS",
@@ -59,7 +66,7 @@ __all__ = [
 
 
 def matrix_window(
-    shape: tuple[int, int], centre: tuple[int, int], size=(12, 16)
+    shape: tuple[int, int], centre: tuple[int, int], size: tuple[int, int] = (12, 16)
 ) -> tuple[slice, slice]:
     """Rows and columns of a ``size`` window around ``centre`` (row, col), clipped.
 
@@ -75,7 +82,9 @@ def matrix_window(
     return slice(r0, r0 + h), slice(c0, c0 + w)
 
 
-def busiest_window(classes: np.ndarray, size=(12, 16), stride=2) -> tuple[slice, slice]:
+def busiest_window(
+    classes: ArrayLike, size: tuple[int, int] = (12, 16), stride: int = 2
+) -> tuple[slice, slice]:
     """The ``size`` window showing the most of the map: the most distinct classes,
     then the most cells called occupied (ties: the lowest, leftmost).
 
@@ -100,11 +109,11 @@ def busiest_window(classes: np.ndarray, size=(12, 16), stride=2) -> tuple[slice,
 
 
 def matrix_text(
-    v: np.ndarray,
+    v: ArrayLike,
     rows: slice,
     cols: slice,
     *,
-    classes: np.ndarray | None = None,
+    classes: ArrayLike | None = None,
     title: str | None = None,
 ) -> str:
     """The cell values of a part of the room, as the paper's (d)/(i).
@@ -162,7 +171,7 @@ OUTPUTS = (
 SCAN_OUTPUTS = ("map2d_scan{}.png", "matrix_scan{}.txt")
 
 
-def strict(value):
+def strict(value: object) -> object:
     """``value`` with every non-finite float (NaN: a figure undefined, such as
     the free accuracy of a room with no free cell) replaced by None, for strict
     JSON (``null``).
@@ -181,7 +190,7 @@ def strict(value):
     return value
 
 
-def _write_text(path, text: str) -> Path:
+def _write_text(path: PathLike, text: str) -> Path:
     return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
@@ -199,7 +208,9 @@ def trajectory_lines(trajectory: np.ndarray, cell: float) -> list[str]:
     return lines
 
 
-def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
+def timeline_slice(
+    result: RunResult, position: int | None = None
+) -> tuple[int, int, int]:
     """Event-log index range ``[i0, i1)`` of one position's scan and move.
 
     ``position`` indexes the trajectory; by default the first position of
@@ -235,24 +246,28 @@ def timeline_slice(result, position: int | None = None) -> tuple[int, int, int]:
     return position, i0, i1
 
 
-def write_map(path, grid, **arrays) -> Path:
+def write_map(path: PathLike, grid: OccupancyGrid, **arrays: ArrayLike) -> Path:
     """Write ``map.npz`` atomically: the grid's p, v, state, flips and ``arrays``."""
 
-    def npz(tmp):
+    # Any: np.savez_compressed's stub would take an array for its allow_pickle.
+    fields: dict[str, Any] = {
+        "p": np.asarray(grid.p),
+        "v": np.asarray(grid.v),
+        "state": np.asarray(grid.state),
+        "flips": np.asarray(grid.flips),
+    }
+    if clash := sorted(fields.keys() & arrays.keys()):
+        raise TypeError(f"write_map: {clash} are the grid's own layers")
+    fields.update((k, np.asarray(a)) for k, a in arrays.items())
+
+    def npz(tmp: str) -> None:
         with open(tmp, "wb") as f:
-            np.savez_compressed(
-                f,
-                p=np.asarray(grid.p),
-                v=np.asarray(grid.v),
-                state=np.asarray(grid.state),
-                flips=np.asarray(grid.flips),
-                **{k: np.asarray(a) for k, a in arrays.items()},
-            )
+            np.savez_compressed(f, **fields)
 
     return atomic_write(path, npz)
 
 
-def _scores(metrics: dict) -> str:
+def _scores(metrics: dict[str, Any]) -> str:
     """`` - coverage C, occupied F1 F`` for a title, or nothing."""
     cov = metrics.get("coverage")
     f1 = metrics.get("occupied_f1")
@@ -261,7 +276,7 @@ def _scores(metrics: dict) -> str:
     return ""
 
 
-def write_outputs(result, out) -> dict[str, Path]:
+def write_outputs(result: RunResult, out: PathLike) -> dict[str, Path]:
     """Write a :class:`kit.sim.RunResult` to the folder ``out``: every file of
     :data:`OUTPUTS`, each atomically, and after a run of several scans those
     of :data:`SCAN_OUTPUTS` for each scan but the last.  Returns name -> path.
@@ -272,10 +287,10 @@ def write_outputs(result, out) -> dict[str, Path]:
     from kit.rig.events import EVENT_KINDS, HALF_PI
 
     out = Path(out)
-    sc = result.scenario
+    sc = cast("Scenario", result.scenario)
     label = literal(sc.name)  # in the figures' titles, as written
     cell = float(sc.grid.cell)
-    grid = result.grid
+    grid = cast("OccupancyGrid", result.grid)
     paths: dict[str, Path] = {}
 
     paths["map.npz"] = write_map(

@@ -176,3 +176,25 @@ def test_hysteresis_figure_without_a_comparator_rings_nothing():
     fig = report.hysteresis_figure(state, state, np.zeros((2, 2), int), 0.2)
     assert fig.axes[1].get_legend() is None and not fig.axes[1].collections
     assert fig.axes[2].get_title() == "State flips: 0 in 0 cells"
+
+
+def test_write_map_keeps_the_grid_layers_and_refuses_to_replace_them(tmp_path):
+    from kit.grid import OccupancyGrid
+
+    grid = OccupancyGrid(6, 4, 0.2)
+    grid.integrate(0.1, 0.5, 0.0, 0.8)
+    path = report.write_map(tmp_path / "map.npz", grid, truth=np.ones((4, 6)))
+    with np.load(path) as data:
+        assert sorted(data.files) == ["flips", "p", "state", "truth", "v"]
+        np.testing.assert_array_equal(data["p"], grid.p)
+    with pytest.raises(TypeError, match="grid's own layers"):
+        report.write_map(tmp_path / "other.npz", grid, p=np.zeros((4, 6)))
+    assert not (tmp_path / "other.npz").exists()
+
+
+def test_the_old_import_paths_of_the_figures_and_files_still_work():
+    from kit import figures, files
+
+    assert report.map2d is figures.map2d and report.atomic_write is files.atomic_write
+    for name in report.__all__:
+        assert getattr(report, name) is not None
