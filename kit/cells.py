@@ -177,7 +177,8 @@ class Cells:
         widened by :data:`MARGIN`.  Floats for one cone, arrays for many.
         """
         half = self.omega / 2
-        cos, sin = (math.cos, math.sin) if isinstance(b, float) else (np.cos, np.sin)
+        scalar = isinstance(b, float)
+        cos, sin = (math.cos, math.sin) if scalar else (np.cos, np.sin)
         # Floats or arrays, as the arguments (min and max reduce either).
         px: list[Any] = [x, x + r_out * cos(b - half), x + r_out * cos(b + half)]
         py: list[Any] = [y, y + r_out * sin(b - half), y + r_out * sin(b + half)]
@@ -185,10 +186,10 @@ class Cells:
             # The arc reaches its extreme in direction a if a is inside the beam;
             # otherwise the apex stands in (it is in the box already).
             off: Any = (a - b + math.pi) % (2 * math.pi) - math.pi  # float or array
-            inside = abs(off) <= half
-            px.append(x + inside * (r_out * cos_a))
-            py.append(y + inside * (r_out * sin_a))
-        if isinstance(b, float):
+            reach = (abs(off) <= half) * r_out  # r_out or 0, exactly
+            px.append(x + reach * cos_a)
+            py.append(y + reach * sin_a)
+        if scalar:
             lo_x, hi_x = min(px) - MARGIN, max(px) + MARGIN
             lo_y, hi_y = min(py) - MARGIN, max(py) + MARGIN
         else:

@@ -74,7 +74,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -538,9 +538,10 @@ class OccupancyGrid(Cells):
         Eqs. (4) and (7) are the products of eqs. (5), (6) and (8), (9); the
         angular profiles (6) and (9) are the same function, computed once.
         """
-        p_theta = np.asarray(eq.pe_theta(theta, self.omega))  # eqs. (6) and (9)
-        pe = np.asarray(eq.pe_delta(delta, r_pe, self.eps, self.rmin)) * p_theta  # (4)
-        po = np.asarray(eq.po_delta(delta, r_pe, self.eps)) * p_theta  # eq. (7)
+        # Arrays in, arrays out (cast: no call to np.asarray on this hot path).
+        p_theta = cast(Floats, eq.pe_theta(theta, self.omega))  # eqs. (6) and (9)
+        pe = cast(Floats, eq.pe_delta(delta, r_pe, self.eps, self.rmin)) * p_theta
+        po = cast(Floats, eq.po_delta(delta, r_pe, self.eps)) * p_theta  # eq. (7)
         if isinstance(echo, np.ndarray):
             po = np.where(echo, po, 0.0)
         elif not echo:
@@ -548,7 +549,7 @@ class OccupancyGrid(Cells):
         informed = (pe + po) > 0  # both are >= 0
         pe = pe[informed] if self.k_e is None else pe[informed] * (self.k_e / self.k)
         pmo = eq.measurement_likelihood(pe, po[informed], self.k)
-        return np.asarray(pmo, dtype=float), informed
+        return cast(Floats, pmo), informed
 
     def _update(self, idx: Ints, pmo: Floats) -> None:
         """Update the distinct cells ``idx`` (flat indices) by one measurement each."""
