@@ -20,7 +20,7 @@ import re
 from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,9 +32,7 @@ if TYPE_CHECKING:
     from matplotlib.animation import FuncAnimation
     from matplotlib.artist import Artist
 
-    from kit.grid import OccupancyGrid
     from kit.rig import Reading
-    from kit.scenario import Scenario
     from kit.sim import RunResult
 
 #: A cone of one position: its bearing (rad) and averaged range (m, None: no echo).
@@ -113,8 +111,8 @@ def replay(result: RunResult, keep: Collection[int] | None = None) -> list[Posit
     default all) are the positions whose map is kept in ``Position.v``."""
     from kit.grid import OccupancyGrid
 
-    g = cast("OccupancyGrid", result.grid)
-    model = cast("Scenario", result.scenario).model
+    g = result.grid
+    model = result.scenario.model
     grid = OccupancyGrid(g.cols, g.rows, g.cell, **dict(model))
     traj = np.asarray(result.trajectory, dtype=float)
     times = [r.t for r in result.readings]
@@ -172,8 +170,8 @@ class Scene:
         self.result, self.rows, self.n = result, rows, len(result.trajectory)
         self.positions = {p.index: p for p in replay(result, keep=set(rows))}
         self.traj = np.asarray(result.trajectory, dtype=float)
-        g = cast("OccupancyGrid", result.grid)
-        scenario = cast("Scenario", result.scenario)
+        g = result.grid
+        scenario = result.scenario
         self.name = scenario.name
         width, height = g.cols * g.cell, g.rows * g.cell
         self.omega = math.degrees(g.omega)

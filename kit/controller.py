@@ -22,7 +22,7 @@ from kit import equations as eq
 from kit.nets import DIRECTIONS
 from kit.rig import Rig, Step, ticks
 from kit.rig.events import HALF_PI, PAN
-from kit.scenario.fields import PAPER_CELL, si_default
+from kit.scenario.fields import si_default
 
 if TYPE_CHECKING:
     from kit.grid import OccupancyGrid
@@ -203,8 +203,8 @@ def cone_inputs(
     Parameters
     ----------
     grid : kit.grid.OccupancyGrid
-        The map; only its aperture ``omega`` (rad) is read (the paper's
-        30 deg for a grid without one).  The map is not changed.
+        The map; only its aperture ``omega`` (rad) is read.  The map is not
+        changed.
     x, y : float, m
         Position of the sensor.
     bearing : float, rad
@@ -237,15 +237,9 @@ def cone_inputs(
         raise ValueError(f"n must be an int >= 1, got {n!r}")
     if r is None or not r <= safety:
         return np.zeros(n)
-    omega = float(getattr(grid, "omega", _OMEGA))
+    omega = grid.omega
     theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
     return np.asarray(eq.po_theta(theta, omega), dtype=float).reshape(n)
-
-
-#: Aperture of a grid that does not give one (the paper's 30 deg), rad.
-_OMEGA = float(si_default("model.omega"))
-#: Band half-width of a grid that gives neither eps nor cell: the paper's cell, m.
-_CELL = PAPER_CELL
 
 
 def nn1_inputs(
@@ -330,7 +324,7 @@ def nn1_inputs(
     rs = [r] if pings is None else list(pings)
     if not rs:
         raise ValueError("pings must hold at least one range (or None)")
-    eps = getattr(grid, "eps", None) or getattr(grid, "cell", _CELL)
+    eps = grid.eps  # one cell side unless the model sets it
     echoed = np.array([q for q in rs if q is not None], dtype=float)
     agree = float(np.sum(eq.po_delta(echoed, r, eps))) / len(rs)  # eq. (8)
     return cone_inputs(grid, x, y, bearing, r, safety, n) * agree

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,7 +38,6 @@ from kit.files import PathLike, atomic_write
 
 if TYPE_CHECKING:
     from kit.grid import OccupancyGrid
-    from kit.scenario import Scenario
     from kit.sim import RunResult
 
 __all__ = [
@@ -287,10 +286,10 @@ def write_outputs(result: RunResult, out: PathLike) -> dict[str, Path]:
     from kit.rig.events import EVENT_KINDS, HALF_PI
 
     out = Path(out)
-    sc = cast("Scenario", result.scenario)
+    sc = result.scenario
     label = literal(sc.name)  # in the figures' titles, as written
     cell = float(sc.grid.cell)
-    grid = cast("OccupancyGrid", result.grid)
+    grid = result.grid
     paths: dict[str, Path] = {}
 
     paths["map.npz"] = write_map(

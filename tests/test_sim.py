@@ -198,7 +198,8 @@ class StandInGrid:
     """Records integrations; arc cells are the one cell at the echo."""
 
     def __init__(self, cols=20, rows=15, cell=0.2):
-        self.cell = cell
+        self.cell = self.eps = cell  # the band half-width: one cell, as the grid's
+        self.omega = math.radians(30)
         self.v = np.zeros((rows, cols))
         self.calls = []
 

@@ -80,7 +80,7 @@ def nn2_training_set(
     )
     v = v[v != 0.0]  # 0 is "unknown", not a class of NN2
     v = v[g.permutation(len(v))]
-    return v, eq.classify(v)
+    return np.asarray(v, dtype=float), np.asarray(eq.classify(v))
 
 
 def boundary_patterns(rng: Seed = 39) -> tuple[Floats, Ints]:
@@ -110,7 +110,7 @@ def boundary_patterns(rng: Seed = 39) -> tuple[Floats, Ints]:
     v = np.concatenate([[b for b in NN2_BOUNDS if b != 0.0], *near])
     v[v == 0.0] = 1e-3
     v = v[g.permutation(len(v))]
-    return v, eq.classify(v)
+    return np.asarray(v, dtype=float), np.asarray(eq.classify(v))
 
 
 def nn2_agreement(net: Classifier, margin: float = MARGIN, n: int = 20001) -> float:
