@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -57,30 +58,31 @@ _NS_HI = S_EPS
 _NS_LO = float(np.nextafter(-(1.0 + S_EPS), -np.inf))
 
 
-@dataclass(frozen=True)
 class Surfaces:
     """Segments ``a -> a + e`` ready for :class:`Caster`, sentinel at row 0.
 
+    The columns of one ``(7, m + 1)`` table, so that a subset of the
+    surfaces is one fancy index (:meth:`take`).
+
     Attributes
     ----------
-    ax, ay, ex, ey : (m + 1,) float arrays, m
+    ay, ax, ex, ey : (m + 1,) float arrays, m
         Start points and edge vectors (row 0: zeros).
-    heights : (m + 1, 1) float array, m
+    heights : (m + 1,) float array, m
         Tops of the surfaces, for a tilted beam's height test.
-    level_t_min : (m + 1, 1) float array, m
+    level_t_min : (m + 1,) float array, m
         Smallest ``t`` a level beam keeps: :data:`T_MIN`, or ``inf`` on a
         surface lower than the sensor (a level beam passes over it).
     index : (m + 1,) int array
         Each row's index in the world's surfaces (row 0: -1).
     """
 
-    ax: FloatArray
-    ay: FloatArray
-    ex: FloatArray
-    ey: FloatArray
-    heights: FloatArray
-    level_t_min: FloatArray
-    index: IntArray
+    def __init__(self, table: FloatArray, index: IntArray):
+        self.table = table
+        self.index = index
+        self.a_yx = table[0:2]  # [a_y; a_x]
+        self.ay, self.ax, self.ex, self.ey = table[0], table[1], table[2], table[3]
+        self.heights, self.level_t_min = table[4], table[5]
 
     @classmethod
     def of(
@@ -94,42 +96,24 @@ class Surfaces:
         ``(m,)``, a level beam at ``h0`` passes over those lower than ``h0``."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         e = np.asarray(b, dtype=float).reshape(-1, 2) - a
-        if heights is None:
-            tops = np.full(len(a), np.inf)
-        else:
-            tops = np.asarray(heights, dtype=float)
-        zero = np.zeros(1)
-        t_min = np.where(h0 <= tops, T_MIN, np.inf)
-        return cls(
-            ax=np.concatenate([zero, a[:, 0]]),
-            ay=np.concatenate([zero, a[:, 1]]),
-            ex=np.concatenate([zero, e[:, 0]]),
-            ey=np.concatenate([zero, e[:, 1]]),
-            heights=np.concatenate([zero, tops])[:, None],
-            level_t_min=np.concatenate([[T_MIN], t_min])[:, None],
-            index=np.arange(-1, len(a), dtype=np.intp),
-        )
+        m = len(a)
+        tops = np.full(m, np.inf) if heights is None else np.asarray(heights, float)
+        table = np.zeros((6, m + 1))
+        table[:4, 1:] = a[:, 1], a[:, 0], e[:, 0], e[:, 1]
+        table[4, 1:] = tops
+        table[5] = T_MIN
+        table[5, 1:][h0 > tops] = np.inf
+        return cls(table, np.arange(-1, m, dtype=np.intp))
 
     def __len__(self) -> int:
-        return len(self.ax)
+        return len(self.index)
 
     def take(self, rows: IntArray) -> Surfaces:
-        """The surfaces of ``rows`` (indices of :attr:`index` + 1), after the
-        sentinel."""
-        rows = np.concatenate([[0], rows]).astype(np.intp)
-        return Surfaces(
-            ax=self.ax[rows],
-            ay=self.ay[rows],
-            ex=self.ex[rows],
-            ey=self.ey[rows],
-            heights=self.heights[rows],
-            level_t_min=self.level_t_min[rows],
-            index=self.index[rows],
-        )
+        """The surfaces of ``rows`` (row 0 is the sentinel)."""
+        return Surfaces(self.table[:, rows], self.index[rows])
 
 
-@dataclass(frozen=True)
-class Hits:
+class Hits(NamedTuple):
     """What :meth:`Caster.cast` found, per ray.
 
     Attributes
@@ -141,6 +125,9 @@ class Hits:
     denom : (R,) float array
         ``d x e`` of that surface (0 for none): ``|d x e| / |e|`` is the
         cosine of the horizontal incidence.
+    d : (2, R) float array
+        The rays' directions ``[cos alpha; sin alpha]``: the caster's own
+        array, overwritten by its next cast.
     t_every : (m + 1, R) float array or None
         With ``every``: the distance of every crossing (``inf`` for none),
         before the height test.
@@ -149,14 +136,18 @@ class Hits:
     t: FloatArray
     row: IntArray
     denom: FloatArray
+    d: FloatArray
     t_every: FloatArray | None = None
 
 
 class Caster:
     """Casts fans of ``rays`` rays against ``surfaces``.
 
-    The arrays are allocated once and overwritten by each call, so one
-    instance serves one thread; :meth:`cast` returns fresh arrays.
+    The work arrays are allocated once and overwritten by each call (so one
+    instance serves one thread); :meth:`cast` returns fresh arrays.  Every
+    step is one NumPy call on a whole ``(m + 1, R)`` array, written into
+    those arrays: at the kit's sizes (tens of surfaces, 25 rays) a call's
+    overhead costs as much as its arithmetic.
 
     Parameters
     ----------
@@ -177,26 +168,73 @@ class Caster:
 
     def __init__(self, surfaces: Surfaces, rays: int, both_sides: bool = False):
         m = len(surfaces)
-        self.surfaces = surfaces
         self.rays = rays
         self.both_sides = both_sides
-        # [e_y; w_y] and [e_x; w_x], w = a - (x, y): one outer product each
-        # with d_x and d_y gives [d x e; d x w] (the numerators).
-        self.u = np.concatenate([surfaces.ey, np.empty(m)])
-        self.v = np.concatenate([surfaces.ex, np.empty(m)])
-        self.wy, self.wx = self.u[m:], self.v[m:]
-        self.p = np.empty((2 * m, rays))
-        self.q = np.empty((2 * m, rays))
-        self.b = np.empty((2 * m, rays))
-        self.denom, self.mns = self.b[:m], self.b[m:]  # d x e and -(w x d)
-        self.nt = np.empty((m, 1))  # w x e
-        self.ok = np.empty((m, rays), dtype=bool)
-        self.test = np.empty((m, rays), dtype=bool)
+        # cols @ [d_x; d_y] = [e_y d_x; w_y d_x; e_x d_y; w_x d_y], (4m, R), each
+        # entry one product plus an exact zero, in one BLAS call (w = a - (x, y)):
+        # cols is, by columns, [e_y, w_y, 0, 0] and [0, 0, e_x, w_x].  Both
+        # columns lie in one buffer, padded so that [w_y; w_x], 6m apart, is
+        # also a plain (2, m) view of it: one subtraction per call writes both.
+        buf = np.zeros(13 * m)
+        self.cols = buf[: 8 * m].reshape(2, 4 * m).T
+        self.w = buf[m : 13 * m].reshape(2, 6 * m)[:, :m]  # [w_y; w_x]
+        self.table = np.empty_like(surfaces.table)  # the surfaces, see load()
+        self.a_yx, self.e_xy = self.table[0:2], self.table[2:4]
+        self.e_y, self.e_x = self.cols[:m, 0], self.cols[2 * m : 3 * m, 1]
+        self.pos = np.empty((2, 1))  # [y; x] of the sensor
+        self.cross = np.empty((2, m))  # [w_y e_x; w_x e_y]
+        self.nt = np.empty((m, 1))  # w x e, the numerator of t
+        self.d = np.empty((2, rays))  # [d_x; d_y]
+        self.pq = np.empty((4 * m, rays))
+        self.p, self.q = self.pq[: 2 * m], self.pq[2 * m :]
+        self.b = np.empty((2 * m, rays))  # [d x e; -(w x d)]
+        self.denom, self.mns = self.b[:m], self.b[m:]
+        self.invertible = np.empty((m, rays), dtype=bool)
         self.inv = np.empty((m, rays))
-        self.ns = np.empty((m, rays))  # -s
-        self.t = np.empty((m, rays))
+        self.x = np.empty((2, m, rays))  # [-s, t]
+        self.ns, self.t = self.x
+        self.heights = np.empty((m, rays))  # full: faster to compare than (m, 1)
+        # Views made once (making a view costs as much as a small operation).
+        self.dx, self.dy = self.d
+        self.wy_ex, self.wx_ey = self.cross
+        self.nt_m = self.nt[:, 0]
+        self.low_level: FloatArray | None = None  # made on first use (low())
+        self.low_tilted: FloatArray | None = None
+        self.fail2 = np.empty((2, m, rays), dtype=bool)
+        self.fail = np.empty((m, rays), dtype=bool)
+        self.fail_ns, self.fail_t = self.fail2
         self.zt = np.empty((m, rays))
         self.columns = np.arange(rays)
+        self.flat = np.empty(rays, dtype=np.intp)
+        self.n_rays = np.intp(rays)  # (a NumPy integer: no conversion per call)
+        self.load(surfaces)
+
+    def load(self, surfaces: Surfaces) -> None:
+        """Cast against ``surfaces`` from now on: as many rows as the caster
+        was made for (pad a subset with row 0, the sentinel, which no ray
+        meets).  The wedge-culled worlds reuse one caster this way: arrays
+        this size, allocated anew for every fan, would cost more than the
+        arithmetic."""
+        self.surfaces = surfaces
+        self.table[...] = surfaces.table
+        self.e_y[...] = surfaces.ey
+        self.e_x[...] = surfaces.ex
+        self.heights[...] = surfaces.heights[:, None]
+        if self.low_level is not None:
+            self.low_level[1] = surfaces.level_t_min[:, None]
+
+    def low(self, tilted: bool) -> FloatArray:
+        """The failing side of ``-s >= -(1 + eps)`` and ``t > t_min``, for each
+        entry of ``[-s, t]`` (full arrays: comparing same-shaped arrays is
+        the fastest); a level beam's ``t_min`` drops the surfaces below it."""
+        m, rays = self.inv.shape
+        low = np.full((2, m, rays), _NS_LO)
+        low[1] = T_MIN if tilted else self.surfaces.level_t_min[:, None]
+        if tilted:
+            self.low_tilted = low
+        else:
+            self.low_level = low
+        return low
 
     def cast(
         self,
@@ -209,43 +247,53 @@ class Caster:
     ) -> Hits:
         """Each ray's nearest surface, from ``(x, y)`` at angles ``alpha`` (R,).
 
+        ``every`` keeps :attr:`Hits.t_every`.
+
         With ``tilt`` (rad, the beam's elevation) the ray at horizontal
         distance ``t`` is at height ``h0 + t tan(tilt)``, and meets only the
         surfaces whose height range holds it; a level beam meets the surfaces
-        not lower than ``h0``.
+        not lower than ``h0``.  A ray from a non-finite position meets
+        nothing.
         """
-        s = self.surfaces
-        dx, dy = np.cos(alpha), np.sin(alpha)
-        np.subtract(s.ay, y, out=self.wy)
-        np.subtract(s.ax, x, out=self.wx)
-        nt = self.nt[:, 0]
-        np.multiply(self.wx, s.ey, out=nt)
-        nt -= self.wy * s.ex
-        np.multiply.outer(self.u, dx, out=self.p)
-        np.multiply.outer(self.v, dy, out=self.q)
+        rays = self.rays
+        if not (math.isfinite(x) and math.isfinite(y)):
+            none = np.zeros(rays, dtype=np.intp)
+            t_none = np.full((len(self.table[0]), rays), np.inf) if every else None
+            d = np.array([np.cos(alpha), np.sin(alpha)])
+            return Hits(np.full(rays, np.inf), none, np.zeros(rays), d, t_none)
+        fail, fail2, inv = self.fail, self.fail2, self.inv
+        np.cos(alpha, out=self.dx)
+        np.sin(alpha, out=self.dy)
+        self.pos[0, 0], self.pos[1, 0] = y, x
+        np.subtract(self.a_yx, self.pos, out=self.w)
+        np.multiply(self.w, self.e_xy, out=self.cross)
+        np.subtract(self.wx_ey, self.wy_ex, out=self.nt_m)
+        np.dot(self.cols, self.d, out=self.pq)
         np.subtract(self.p, self.q, out=self.b)
-        denom, ok, test, inv = self.denom, self.ok, self.test, self.inv
-        np.greater_equal(denom, D_MIN, out=ok)
+        denom = self.denom
+        ok = np.greater_equal(denom, D_MIN, out=self.invertible)
         if self.both_sides:
             ok |= denom <= -D_MIN
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
         np.reciprocal(denom, out=inv, where=ok)
         np.multiply(self.mns, inv, out=self.ns)
         t = np.multiply(self.nt, inv, out=self.t)
-        np.less_equal(self.ns, _NS_HI, out=ok)
-        ok &= np.greater(self.ns, _NS_LO, out=test)
-        ok &= np.greater(t, T_MIN if tilt else s.level_t_min, out=test)
-        t_every = np.where(ok, t, np.inf) if every else None
+        # A ray misses where -s > eps, -s <= -(1 + eps) or t <= t_min.
+        low = self.low_tilted if tilt else self.low_level
+        np.less_equal(self.x, self.low(bool(tilt)) if low is None else low, out=fail2)
+        np.logical_or(self.fail_ns, self.fail_t, out=fail)
+        fail |= np.greater(self.ns, _NS_HI, out=self.fail_ns)
+        t_every = np.where(fail, np.inf, t) if every else None
         if tilt:
             zt = np.multiply(t, math.tan(tilt), out=self.zt)
             zt += h0
-            ok &= np.greater_equal(zt, 0.0, out=test)
-            ok &= np.less_equal(zt, s.heights, out=test)
-        np.logical_not(ok, out=test)
-        np.putmask(t, test, np.inf)
+            fail |= np.less(zt, 0.0, out=self.fail_ns)
+            fail |= np.greater(zt, self.heights, out=self.fail_ns)
+        np.putmask(t, fail, np.inf)
         row = t.argmin(axis=0)
-        best = t[row, self.columns]
-        return Hits(best, row, denom[row, self.columns], t_every)
+        flat = np.multiply(row, self.n_rays, out=self.flat)
+        flat += self.columns
+        return Hits(t.take(flat), row, denom.take(flat), self.d, t_every)
 
 
 def cast_rays(

@@ -153,14 +153,13 @@ def returning(hits: Hits, tilt: float, tables: EchoTables) -> FloatArray:
     ret = np.abs(hits.denom)
     if tilt:
         ret *= math.cos(tilt)
-    return np.where(ret > tables.cos_crit_len[hits.row], hits.t, np.inf)
+    return np.where(ret > tables.cos_crit_len.take(hits.row), hits.t, np.inf)
 
 
 def corner_returns(
     r: FloatArray,
     x: float,
     y: float,
-    alpha: FloatArray,
     hits: Hits,
     tilt: float,
     tables: EchoTables,
@@ -176,18 +175,18 @@ def corner_returns(
     only while ``|tilt|`` is below the critical angle.
     """
     row = hits.row
-    flags = (tables.corner_any if tilt else tables.corner_level)[row]
+    flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=0)
     if not np.count_nonzero(flags):
         return r
-    cx = tables.ends_x[row] - x
-    cy = tables.ends_y[row] - y
+    cx = tables.ends_x.take(row, axis=0) - x
+    cy = tables.ends_y.take(row, axis=0) - y
     dist = np.sqrt(cx * cx + cy * cy)
     if tilt:
         z = tables.h0 + dist * math.tan(tilt)
-        with np.errstate(invalid="ignore"):
-            flags = flags & (z >= 0) & (z <= tables.corner_height[row])
-        flags &= (abs(tilt) < tables.crit[row])[:, None]
-    dx, dy = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+        # (no height: nan, which compares False, without a warning)
+        flags = flags & (z >= 0) & (z <= tables.corner_height.take(row, axis=0))
+        flags &= (abs(tilt) < tables.crit.take(row))[:, None]
+    dx, dy = hits.d[:, :, None]
     dot = dx * cx + dy * cy
     at = np.abs(dx * cy - dy * cx) <= tables.tan_half_spacing * dot
     t = hits.t[:, None]

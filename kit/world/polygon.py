@@ -65,6 +65,8 @@ class PolygonWorld:
     #: Above this many surfaces, each fan first drops the surfaces out of its
     #: wedge (fewer ray-segment tests; not worth its own cost in small rooms).
     cull_above = 200
+    #: The culled subsets are cast in sizes rounded up to a multiple of this.
+    cull_block = 64
 
     def __init__(
         self,
@@ -189,7 +191,7 @@ class PolygonWorld:
             for k in range(len(self.obstacles))
             if self._heights_of[k + 1] < sensor.height
         ]
-        self._casters: dict[tuple[int, int], Caster] = {}  # by thread and rays
+        self._casters: dict[tuple[int, ...], Caster] = {}  # by thread, rays (, size)
         # The last pose's ray ranges, by thread: ((x, y, bearing, tilt), r).
         self._last: dict[int, tuple[tuple[float, float, float, float], FloatArray]] = {}
 
@@ -231,23 +233,21 @@ class PolygonWorld:
         segment indices into :meth:`segments` (-1 for none).  Floor, ceiling
         and obstacle tops are not included (see :meth:`echo`).
         """
-        alpha = np.asarray(angles, dtype=float).reshape(-1)
-        # The wedge cull needs a fan: ascending angles spanning under 0.9 pi.
-        fan = (
-            len(alpha) > 0
-            and bool(np.all(np.diff(alpha) >= 0))
-            and alpha[-1] - alpha[0] < 0.9 * math.pi
-        )
-        hits = self._hits(x, y, alpha, tilt, cull=fan)
+        alpha = np.asarray(angles, dtype=float)
+        if alpha.ndim != 1:
+            alpha = alpha.reshape(-1)
+        cull = len(self._a) > self.cull_above and self._is_fan(alpha)
+        hits = self._hits(x, y, alpha, tilt, cull=cull)
         return hits.t, hits.row - 1
 
-    def _caster(self, rays: int) -> Caster:
-        """The caster of ``rays`` rays against every surface, one per thread."""
-        key = (get_ident(), rays)
-        caster = self._casters.get(key)
-        if caster is None:
-            caster = self._casters[key] = Caster(self._surfaces, rays)
-        return caster
+    def _is_fan(self, alpha: FloatArray) -> bool:
+        """Whether the wedge cull may be used for the rays ``alpha``: a fan of
+        ascending angles spanning under 0.9 pi (asked only of a big world)."""
+        if len(self._a) <= self.cull_above or not len(alpha):
+            return False
+        return (
+            bool(np.all(np.diff(alpha) >= 0)) and alpha[-1] - alpha[0] < 0.9 * math.pi
+        )
 
     def _hits(
         self,
@@ -263,15 +263,31 @@ class PolygonWorld:
         drops the surfaces out of its wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
         if not (cull and len(self._a) > self.cull_above and self._cullable):
-            return self._caster(len(alpha)).cast(x, y, alpha, tilt, h0, every)
+            key = (get_ident(), len(alpha))  # each thread its own arrays
+            caster = self._casters.get(key)
+            if caster is None:
+                caster = self._casters[key] = Caster(self._surfaces, len(alpha))
+            return caster.cast(x, y, alpha, tilt, h0, every)
         idx = self._in_fan(x, y, alpha)
-        sub = self._surfaces.take(idx + 1)
-        hits = Caster(sub, len(alpha)).cast(x, y, alpha, tilt, h0, every)
+        # A caster per thread, ray count and subset size rounded up (the subset
+        # padded with row 0, the sentinel that no ray meets).
+        size = -(-(len(idx) + 1) // self.cull_block) * self.cull_block
+        rows = np.zeros(size, dtype=np.intp)
+        rows[1 : len(idx) + 1] = idx + 1
+        sub = self._surfaces.take(rows)
+        key = (get_ident(), len(alpha), size)
+        caster = self._casters.get(key)
+        if caster is None:
+            caster = self._casters[key] = Caster(sub, len(alpha))
+        else:
+            caster.load(sub)
+        hits = caster.cast(x, y, alpha, tilt, h0, every)
         t_every = None
         if hits.t_every is not None:
             t_every = np.full((len(self._surfaces), len(alpha)), np.inf)
-            t_every[sub.index[1:] + 1] = hits.t_every[1:]
-        return Hits(hits.t, sub.index[hits.row] + 1, hits.denom, t_every)
+            real = slice(1, len(idx) + 1)
+            t_every[sub.index[real] + 1] = hits.t_every[real]
+        return hits._replace(row=sub.index[hits.row] + 1, t_every=t_every)
 
     def _in_fan(self, x: float, y: float, alpha: FloatArray) -> NDArray[np.intp]:
         """Indices of the segments that may meet the fan (a conservative cull).
@@ -357,7 +373,7 @@ class PolygonWorld:
         every = tilt < 0.0 and bool(self._low)
         hits = self._hits(x, y, alpha, tilt, every=every)
         r = em.returning(hits, tilt, self._tables)
-        r = em.corner_returns(r, x, y, alpha, hits, tilt, self._tables)
+        r = em.corner_returns(r, x, y, hits, tilt, self._tables)
         if tilt:
             r = em.horizontal(
                 r,
