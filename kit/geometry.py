@@ -11,15 +11,24 @@ pairs, so a polygon of 1000 vertices costs a few MB, not hundreds.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["Walls", "path_clear", "where", "crossings", "self_intersection"]
 
 
 class Walls:
-    """The world's surfaces, ready for the base's collision test."""
+    """The world's surfaces, ready for the base's collision test.
 
-    def __init__(self, segments):
+    One vectorised test serves every world.  (A plain-Python loop, once kept
+    for worlds of up to 24 surfaces, was about 3x faster per move there, 11
+    against 36 us in the tiny room, but a run makes a few hundred moves: a
+    few ms of a run of seconds.)
+    """
+
+    def __init__(self, segments: ArrayLike) -> None:
         segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
         self.n = len(segs)
         self.a = segs[:, 0, :]
@@ -27,12 +36,14 @@ class Walls:
         self.ll = np.einsum("ij,ij->i", self.ab, self.ab)
         self.ends = np.concatenate([segs[:, 0, :], segs[:, 1, :]])
 
-    def clear(self, p0, p1, clearance: float) -> bool:
-        """True when the path p0 -> p1 stays ``clearance`` m from every surface."""
+    def clear(self, p0: ArrayLike, p1: ArrayLike, clearance: float) -> bool:
+        """True when the path p0 -> p1 stays ``clearance`` m from every surface.
+
+        The path must cross no surface, its end must be ``clearance`` from
+        every surface, and every surface's end ``clearance`` from the path.
+        """
         if self.n == 0:
             return True
-        if self.n <= _SMALL:
-            return self._clear_small(p0, p1, clearance)
         p = np.asarray(p0, dtype=float)
         q = np.asarray(p1, dtype=float)
         a, ab, ll = self.a, self.ab, self.ll
@@ -62,42 +73,10 @@ class Walls:
                 return False
         return True
 
-    def _clear_small(self, p0, p1, clearance: float) -> bool:
-        """:meth:`clear` in plain Python: faster than NumPy for a few surfaces."""
-        px, py = float(p0[0]), float(p0[1])
-        qx, qy = float(p1[0]), float(p1[1])
-        rx, ry = qx - px, qy - py
-        rr = rx * rx + ry * ry
-        c2 = clearance * clearance
-        for (ax, ay), (bx, by), ll in zip(
-            self.a.tolist(), self.ab.tolist(), self.ll.tolist(), strict=True
-        ):
-            denom = rx * by - ry * bx
-            apx, apy = ax - px, ay - py
-            if denom != 0:
-                t = (apx * by - apy * bx) / denom
-                u = (apx * ry - apy * rx) / denom
-                if 0 <= t <= 1 and 0 <= u <= 1:
-                    return False
-            qax, qay = qx - ax, qy - ay
-            w = min(max((qax * bx + qay * by) / ll, 0.0), 1.0) if ll > 0 else 0.0
-            dx, dy = qax - w * bx, qay - w * by
-            if dx * dx + dy * dy < c2:
-                return False
-            if rr > 0:
-                for ex, ey in ((ax - px, ay - py), (ax + bx - px, ay + by - py)):
-                    w = min(max((ex * rx + ey * ry) / rr, 0.0), 1.0)
-                    dx, dy = ex - w * rx, ey - w * ry
-                    if dx * dx + dy * dy < c2:
-                        return False
-        return True
 
-
-#: Up to this many surfaces the collision test runs in plain Python.
-_SMALL = 24
-
-
-def path_clear(segments, p0, p1, clearance: float) -> bool:
+def path_clear(
+    segments: ArrayLike | None, p0: ArrayLike, p1: ArrayLike, clearance: float
+) -> bool:
     """True when the path p0 -> p1 stays ``clearance`` m away from every segment.
 
     Examples
@@ -108,7 +87,7 @@ def path_clear(segments, p0, p1, clearance: float) -> bool:
     >>> path_clear(wall, (0, 0), (0.95, 0), 0.1)
     False
     """
-    if segments is None or len(segments) == 0:
+    if segments is None:
         return True
     return Walls(segments).clear(p0, p1, clearance)
 
@@ -117,21 +96,21 @@ def path_clear(segments, p0, p1, clearance: float) -> bool:
 BLOCK = 200_000
 
 
-def _cross(a, b):
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def _blocks(n_rows: int, n_cols: int):
+def _blocks(n_rows: int, n_cols: int) -> Iterator[slice]:
     step = max(1, BLOCK // max(n_cols, 1))
     return (slice(i, i + step) for i in range(0, n_rows, step))
 
 
-def tolerance(*polys) -> float:
+def tolerance(*polys: ArrayLike) -> float:
     """Distance below which two points of ``polys`` count as one, m or cells."""
     return 1e-9 * max(1.0, *(float(np.max(np.abs(p))) for p in polys))
 
 
-def where(points, poly) -> np.ndarray:
+def where(points: ArrayLike, poly: ArrayLike) -> NDArray[np.int_]:
     """-1 outside ``poly`` (n, 2), 0 on its outline, +1 strictly inside, for
     each of ``points`` (k, 2): the crossing-number test and edge distances.
 
@@ -160,7 +139,7 @@ def where(points, poly) -> np.ndarray:
     return out
 
 
-def crossings(a, b, proper: bool) -> np.ndarray:
+def crossings(a: ArrayLike, b: ArrayLike, proper: bool) -> NDArray[np.bool_]:
     """Pairs (i, j) where edge i of polygon ``a`` crosses edge j of ``b``, a
     (len(a), len(b)) bool array; ``proper``: only through both interiors,
     else touching and collinear overlaps count too.  Only pairs whose boxes
@@ -201,7 +180,7 @@ def crossings(a, b, proper: bool) -> np.ndarray:
     return hit
 
 
-def self_intersection(poly) -> str | None:
+def self_intersection(poly: NDArray[np.float64]) -> str | None:
     """None, or a sentence saying where ``poly`` (n, 2) crosses itself.
 
     Examples
@@ -217,8 +196,9 @@ def self_intersection(poly) -> str | None:
         i = int(np.argmax(length <= tol))
         return f"repeats point {i} ({pt(poly[i])}) as point {(i + 1) % n}"
     hit = crossings(poly, poly, proper=False)
-    i, j = np.ogrid[:n, :n]
-    hit &= (np.abs(i - j) > 1) & (np.abs(i - j) != n - 1)  # adjacent edges touch
+    rows, cols = np.ogrid[:n, :n]
+    apart = np.abs(rows - cols)
+    hit &= (apart > 1) & (apart != n - 1)  # adjacent edges touch
     if np.any(hit):
         a, b = np.argwhere(hit)[0]
         return (
@@ -236,6 +216,6 @@ def self_intersection(poly) -> str | None:
     return None
 
 
-def pt(p) -> str:
+def pt(p: ArrayLike) -> str:
     """A point for a message: ``"1.5, 2"``."""
     return ", ".join(f"{v:g}" for v in np.asarray(p, dtype=float))

@@ -19,7 +19,6 @@ and the world's per-surface tables (with the same row 0) are indexed by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -333,5 +332,7 @@ def cast_rays(
     ([2.0, inf], [0, -1])
     """
     alpha = np.asarray(angles, dtype=float).reshape(-1)
-    hits = Caster(Surfaces.of(a, b), len(alpha), both_sides=True).cast(x, y, alpha)
+    caster = Caster(Surfaces.of(a, b), len(alpha), both_sides=True)
+    with np.errstate(over="ignore"):  # (a near-parallel crossing: inf, never met)
+        hits = caster.cast(x, y, alpha)
     return hits.t, hits.row - 1

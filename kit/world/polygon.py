@@ -263,7 +263,7 @@ class PolygonWorld:
         drops the surfaces out of its wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
         if not (cull and len(self._a) > self.cull_above and self._cullable):
-            key = (get_ident(), len(alpha))  # each thread its own arrays
+            key: tuple[int, ...] = (get_ident(), len(alpha))  # per thread
             caster = self._casters.get(key)
             if caster is None:
                 caster = self._casters[key] = Caster(self._surfaces, len(alpha))
@@ -324,10 +324,9 @@ class PolygonWorld:
 
         Parameters
         ----------
-        x, y : float, m
-            Position of the sensor.
-        bearing : float, rad
-            World bearing of the beam's axis (0 = +x, counter-clockwise).
+        x, y, bearing : float, m, m, rad
+            The sensor's pose: where it stands and where its beam's axis
+            points (the world's bearing: 0 along +x, counter-clockwise).
         tilt : float, rad
             Elevation of the beam (motor M1), 0 = horizontal, in (-pi/2, pi/2).
         rng : numpy.random.Generator or None
