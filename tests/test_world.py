@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 from dataclasses import replace
 from fractions import Fraction
 
@@ -605,3 +606,20 @@ def test_the_inlined_counter_is_the_sensors(r, temperature):
     if expected is not None and not (sensor.range_min <= expected <= sensor.range_max):
         expected = None
     assert world._reading(r) == expected
+
+
+def test_a_big_world_casts_no_rays_and_rays_from_nowhere():
+    """A world above cull_above surfaces cast no rays (the wedge cull once
+    asked for the first ray of none: IndexError) and rays from a non-finite
+    position (none met, no warning)."""
+    world = PolygonWorld(ROOM, [Obstacle(circle((10.0, 3.0), 1.0, sides=300))])
+    assert len(world.segments()) > world.cull_above
+    t, j = world.cast(5.0, 3.0, [])
+    assert t.shape == j.shape == (0,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for x in (math.nan, math.inf):
+            t, j = world.cast(x, 3.0, np.linspace(0.0, 0.4, 25))
+            assert np.all(t == np.inf) and np.all(j == -1)
+            assert world.echo(x, 3.0, 0.0) is None
+            assert world.echo(x, 3.0, 0.0, -0.2) is None

@@ -262,7 +262,8 @@ class PolygonWorld:
         ``self._surfaces``.  Above :attr:`cull_above` surfaces, a fan first
         drops the surfaces out of its wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
-        if not (cull and len(self._a) > self.cull_above and self._cullable):
+        big = len(self._a) > self.cull_above and self._cullable
+        if not (cull and big and math.isfinite(x) and math.isfinite(y)):
             key: tuple[int, ...] = (get_ident(), len(alpha))  # per thread
             caster = self._casters.get(key)
             if caster is None:

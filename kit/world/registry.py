@@ -11,6 +11,9 @@ from kit.world.shapes import World
 
 __all__ = ["WORLDS", "make_world"]
 
+#: The methods of the :class:`World` protocol.
+_WORLD_METHODS = ("echo", "segments", "solids", "bounds")
+
 
 #: Worlds a scenario can name (``world: polygon``).
 WORLDS: dict[str, type] = {"polygon": PolygonWorld}
@@ -48,7 +51,7 @@ def make_world(name: str, **kwargs: Any) -> World:
     if not isinstance(world, World):
         raise KitError(
             f"world {name!r}: {cls.__name__} is not a World "
-            "(it needs echo, segments, solids and bounds)"
+            f"(it needs {', '.join(_WORLD_METHODS[:-1])} and {_WORLD_METHODS[-1]})"
         )
     return world
 
@@ -81,11 +84,7 @@ def _world_class(name: object) -> type:
         obj = getattr(obj, part)
     if not isinstance(obj, type):
         raise KitError(f"world {name!r}: {attr!r} is not a class")
-    missing = [
-        m
-        for m in ("echo", "segments", "solids", "bounds")
-        if not callable(getattr(obj, m, None))
-    ]
+    missing = [m for m in _WORLD_METHODS if not callable(getattr(obj, m, None))]
     if missing:
         raise KitError(
             f"world {name!r}: {attr!r} is not a World (missing {', '.join(missing)})"
