@@ -11,9 +11,9 @@ solved by Cramer's rule with :math:`w = a - (x, y)`:
 :math:`t = (w \\times e) / (d \\times e)`, :math:`s = (w \\times d) / (d \\times e)`.
 Every array is ``(m + 1, R)``: surfaces along the rows, rays along the
 columns.  Row 0 is a *sentinel*, a surface of zero length that no ray meets:
-the row of a ray's nearest hit is then ``jj = argmin + 0`` with 0 for "none",
-and the world's per-surface tables (with the same row 0) are indexed by
-``jj`` without a test; the surface's own index is ``jj - 1``.
+the row of a ray's nearest hit (its ``argmin``) is then 0 for "none", the
+world's per-surface tables (which have the same row 0) are indexed by it
+without a test, and the surface's own index is ``row - 1``.
 """
 
 from __future__ import annotations
@@ -60,8 +60,8 @@ _NS_LO = float(np.nextafter(-(1.0 + S_EPS), -np.inf))
 class Surfaces:
     """Segments ``a -> a + e`` ready for :class:`Caster`, sentinel at row 0.
 
-    The columns of one ``(7, m + 1)`` table, so that a subset of the
-    surfaces is one fancy index (:meth:`take`).
+    The rows of one ``(6, m + 1)`` table, so that a subset of the surfaces
+    is one ``take`` (:meth:`Caster.load`).
 
     Attributes
     ----------
@@ -72,13 +72,10 @@ class Surfaces:
     level_t_min : (m + 1,) float array, m
         Smallest ``t`` a level beam keeps: :data:`T_MIN`, or ``inf`` on a
         surface lower than the sensor (a level beam passes over it).
-    index : (m + 1,) int array
-        Each row's index in the world's surfaces (row 0: -1).
     """
 
-    def __init__(self, table: FloatArray, index: IntArray):
+    def __init__(self, table: FloatArray):
         self.table = table
-        self.index = index
         self.a_yx = table[0:2]  # [a_y; a_x]
         self.ay, self.ax, self.ex, self.ey = table[0], table[1], table[2], table[3]
         self.heights, self.level_t_min = table[4], table[5]
@@ -102,14 +99,10 @@ class Surfaces:
         table[4, 1:] = tops
         table[5] = T_MIN
         table[5, 1:][h0 > tops] = np.inf
-        return cls(table, np.arange(-1, m, dtype=np.intp))
+        return cls(table)
 
     def __len__(self) -> int:
-        return len(self.index)
-
-    def take(self, rows: IntArray) -> Surfaces:
-        """The surfaces of ``rows`` (row 0 is the sentinel)."""
-        return Surfaces(self.table[:, rows], self.index[rows])
+        return self.table.shape[1]
 
 
 class Hits(NamedTuple):
@@ -153,6 +146,8 @@ class Caster:
     surfaces : Surfaces
     rays : int
         Rays per fan.
+    rows : (k,) int array, optional
+        Cast against these rows of ``surfaces`` only (see :meth:`load`).
     both_sides : bool
         Meet a surface from either side; otherwise (the echo model) only its
         front, ``d x e > 0``, the side with the free space on the left.
@@ -165,8 +160,14 @@ class Caster:
     ([2.0, inf], [1, 0])
     """
 
-    def __init__(self, surfaces: Surfaces, rays: int, both_sides: bool = False):
-        m = len(surfaces)
+    def __init__(
+        self,
+        surfaces: Surfaces,
+        rays: int,
+        both_sides: bool = False,
+        rows: IntArray | None = None,
+    ):
+        m = len(surfaces) if rows is None else len(rows)
         self.rays = rays
         self.both_sides = both_sides
         # cols @ [d_x; d_y] = [e_y d_x; w_y d_x; e_x d_y; w_x d_y], (4m, R), each
@@ -177,7 +178,7 @@ class Caster:
         buf = np.zeros(13 * m)
         self.cols = buf[: 8 * m].reshape(2, 4 * m).T
         self.w = buf[m : 13 * m].reshape(2, 6 * m)[:, :m]  # [w_y; w_x]
-        self.table = np.empty_like(surfaces.table)  # the surfaces, see load()
+        self.table = np.empty((len(surfaces.table), m))  # the surfaces: load()
         self.a_yx, self.e_xy = self.table[0:2], self.table[2:4]
         self.e_y, self.e_x = self.cols[:m, 0], self.cols[2 * m : 3 * m, 1]
         self.pos = np.empty((2, 1))  # [y; x] of the sensor
@@ -206,21 +207,23 @@ class Caster:
         self.columns = np.arange(rays)
         self.flat = np.empty(rays, dtype=np.intp)
         self.n_rays = np.intp(rays)  # (a NumPy integer: no conversion per call)
-        self.load(surfaces)
+        self.load(surfaces, rows)
 
-    def load(self, surfaces: Surfaces) -> None:
-        """Cast against ``surfaces`` from now on: as many rows as the caster
-        was made for (pad a subset with row 0, the sentinel, which no ray
-        meets).  The wedge-culled worlds reuse one caster this way: arrays
-        this size, allocated anew for every fan, would cost more than the
-        arithmetic."""
-        self.surfaces = surfaces
-        self.table[...] = surfaces.table
-        self.e_y[...] = surfaces.ey
-        self.e_x[...] = surfaces.ex
-        self.heights[...] = surfaces.heights[:, None]
+    def load(self, surfaces: Surfaces, rows: IntArray | None = None) -> None:
+        """Cast against ``surfaces`` from now on, or against their ``rows``:
+        as many rows as the caster was made for, row 0 first (pad a subset
+        with row 0, the sentinel, which no ray meets).  The wedge-culled
+        worlds reuse one caster this way: arrays this size, allocated anew
+        for every fan, would cost more than the arithmetic."""
+        if rows is None:
+            self.table[...] = surfaces.table
+        else:
+            np.take(surfaces.table, rows, axis=1, out=self.table)
+        self.e_y[...] = self.table[3]
+        self.e_x[...] = self.table[2]
+        self.heights[...] = self.table[4][:, None]
         if self.low_level is not None:
-            self.low_level[1] = surfaces.level_t_min[:, None]
+            self.low_level[1] = self.table[5][:, None]
 
     def low(self, tilted: bool) -> FloatArray:
         """The failing side of ``-s >= -(1 + eps)`` and ``t > t_min``, for each
@@ -228,7 +231,7 @@ class Caster:
         the fastest); a level beam's ``t_min`` drops the surfaces below it."""
         m, rays = self.inv.shape
         low = np.full((2, m, rays), _NS_LO)
-        low[1] = T_MIN if tilted else self.surfaces.level_t_min[:, None]
+        low[1] = T_MIN if tilted else self.table[5][:, None]
         if tilted:
             self.low_tilted = low
         else:

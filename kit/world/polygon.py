@@ -275,20 +275,19 @@ class PolygonWorld:
         size = -(-(len(idx) + 1) // self.cull_block) * self.cull_block
         rows = np.zeros(size, dtype=np.intp)
         rows[1 : len(idx) + 1] = idx + 1
-        sub = self._surfaces.take(rows)
         key = (get_ident(), len(alpha), size)
         caster = self._casters.get(key)
         if caster is None:
-            caster = self._casters[key] = Caster(sub, len(alpha))
+            caster = Caster(self._surfaces, len(alpha), rows=rows)
+            self._casters[key] = caster
         else:
-            caster.load(sub)
+            caster.load(self._surfaces, rows)
         hits = caster.cast(x, y, alpha, tilt, h0, every)
         t_every = None
         if hits.t_every is not None:
             t_every = np.full((len(self._surfaces), len(alpha)), np.inf)
-            real = slice(1, len(idx) + 1)
-            t_every[sub.index[real] + 1] = hits.t_every[real]
-        return hits._replace(row=sub.index[hits.row] + 1, t_every=t_every)
+            t_every[rows[1 : len(idx) + 1]] = hits.t_every[1 : len(idx) + 1]
+        return hits._replace(row=rows[hits.row], t_every=t_every)
 
     def _in_fan(self, x: float, y: float, alpha: FloatArray) -> NDArray[np.intp]:
         """Indices of the segments that may meet the fan (a conservative cull).
