@@ -20,13 +20,7 @@ __all__ = ["Walls", "path_clear", "where", "crossings", "self_intersection"]
 
 
 class Walls:
-    """The world's surfaces, ready for the base's collision test.
-
-    One vectorised test serves every world.  (A plain-Python loop, once kept
-    for worlds of up to 24 surfaces, was about 3x faster per move there, 11
-    against 36 us in the tiny room, but a run makes a few hundred moves: a
-    few ms of a run of seconds.)
-    """
+    """The world's surfaces, ready for the base's collision test."""
 
     def __init__(self, segments: ArrayLike) -> None:
         segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
@@ -44,6 +38,14 @@ class Walls:
         """
         if self.n == 0:
             return True
+        if self.n <= _SMALL:
+            # The same test, one surface at a time in plain Python: about 3x
+            # faster than the NumPy below for a few surfaces (11 against 36 us
+            # per move in the tiny room), which keeps the process model of
+            # benchmarks/bench_sim.py (a 4-wall room) at its target; the two
+            # agree on every shipped room (tests/test_geometry.py).
+            surfaces = self.a.tolist(), self.ab.tolist(), self.ll.tolist()
+            return _clear_loop(*surfaces, p0, p1, clearance)
         p = np.asarray(p0, dtype=float)
         q = np.asarray(p1, dtype=float)
         a, ab, ll = self.a, self.ab, self.ll
@@ -72,6 +74,46 @@ class Walls:
             if np.min((de * de).sum(axis=1)) < clearance * clearance:
                 return False
         return True
+
+
+#: Up to this many surfaces :meth:`Walls.clear` runs in plain Python.
+_SMALL = 24
+
+
+def _clear_loop(
+    starts: list[list[float]],
+    edges: list[list[float]],
+    lengths2: list[float],
+    p0: ArrayLike,
+    p1: ArrayLike,
+    clearance: float,
+) -> bool:
+    """:meth:`Walls.clear` for surfaces ``a -> a + e`` (``|e|^2``) as lists."""
+    p, q = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+    px, py, qx, qy = float(p[0]), float(p[1]), float(q[0]), float(q[1])
+    rx, ry = qx - px, qy - py
+    rr = rx * rx + ry * ry
+    c2 = clearance * clearance
+    for (ax, ay), (bx, by), ll in zip(starts, edges, lengths2, strict=True):
+        denom = rx * by - ry * bx
+        apx, apy = ax - px, ay - py
+        if denom != 0:
+            t = (apx * by - apy * bx) / denom
+            u = (apx * ry - apy * rx) / denom
+            if 0 <= t <= 1 and 0 <= u <= 1:
+                return False
+        qax, qay = qx - ax, qy - ay
+        w = min(max((qax * bx + qay * by) / ll, 0.0), 1.0) if ll > 0 else 0.0
+        dx, dy = qax - w * bx, qay - w * by
+        if dx * dx + dy * dy < c2:
+            return False
+        if rr > 0:
+            for ex, ey in ((ax - px, ay - py), (ax + bx - px, ay + by - py)):
+                w = min(max((ex * rx + ey * ry) / rr, 0.0), 1.0)
+                dx, dy = ex - w * rx, ey - w * ry
+                if dx * dx + dy * dy < c2:
+                    return False
+    return True
 
 
 def path_clear(

@@ -383,7 +383,7 @@ def test_collision_test_small_and_large_agree():
     rng = np.random.default_rng(5)
     segs = rng.uniform(0, 4, size=(40, 2, 2))
     big = geometry.Walls(segs)
-    assert big.n == 40  # (kit.geometry has one collision test since issue 16)
+    assert big.n > geometry._SMALL
     blocked = 0
     for _ in range(300):
         p = rng.uniform(0, 4, 2)
