@@ -60,7 +60,7 @@ _NS_LO = float(np.nextafter(-(1.0 + S_EPS), -np.inf))
 class Surfaces:
     """Segments ``a -> a + e`` ready for :class:`Caster`, sentinel at row 0.
 
-    The rows of one ``(6, m + 1)`` table, so that a subset of the surfaces
+    The rows of one ``(5, m + 1)`` table, so that a subset of the surfaces
     is one ``take`` (:meth:`Caster.load`).
 
     Attributes
@@ -69,16 +69,13 @@ class Surfaces:
         Start points and edge vectors (row 0: zeros).
     heights : (m + 1,) float array, m
         Tops of the surfaces, for a tilted beam's height test.
-    level_t_min : (m + 1,) float array, m
-        Smallest ``t`` a level beam keeps: :data:`T_MIN`, or ``inf`` on a
-        surface lower than the sensor (a level beam passes over it).
     """
 
     def __init__(self, table: FloatArray):
         self.table = table
         self.a_yx = table[0:2]  # [a_y; a_x]
         self.ay, self.ax, self.ex, self.ey = table[0], table[1], table[2], table[3]
-        self.heights, self.level_t_min = table[4], table[5]
+        self.heights = table[4]
 
     @classmethod
     def of(
@@ -86,20 +83,24 @@ class Surfaces:
         a: ArrayLike,
         b: ArrayLike,
         heights: ArrayLike | None = None,
-        h0: float = 0.0,
     ) -> Surfaces:
-        """Surfaces from segment ends ``a``, ``b`` ``(m, 2)``; with ``heights``
-        ``(m,)``, a level beam at ``h0`` passes over those lower than ``h0``."""
+        """Surfaces from segment ends ``a``, ``b`` ``(m, 2)`` of tops
+        ``heights`` ``(m,)`` (m, default infinite)."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         e = np.asarray(b, dtype=float).reshape(-1, 2) - a
         m = len(a)
         tops = np.full(m, np.inf) if heights is None else np.asarray(heights, float)
-        table = np.zeros((6, m + 1))
+        table = np.zeros((5, m + 1))
         table[:4, 1:] = a[:, 1], a[:, 0], e[:, 0], e[:, 1]
         table[4, 1:] = tops
-        table[5] = T_MIN
-        table[5, 1:][h0 > tops] = np.inf
         return cls(table)
+
+    def level(self, h0: float) -> Surfaces:
+        """The surfaces a level beam at height ``h0`` can meet: the others
+        (lower than ``h0``, passed over) become zero-length, like row 0."""
+        table = self.table.copy()
+        table[2:4, self.heights < h0] = 0.0
+        return Surfaces(table)
 
     def __len__(self) -> int:
         return self.table.shape[1]
@@ -198,8 +199,10 @@ class Caster:
         self.dx, self.dy = self.d
         self.wy_ex, self.wx_ey = self.cross
         self.nt_m = self.nt[:, 0]
-        self.low_level: FloatArray | None = None  # made on first use (low())
-        self.low_tilted: FloatArray | None = None
+        # The failing side of -s >= -(1 + eps) and t > T_MIN, for each entry of
+        # [-s, t] (a full array: comparing same-shaped arrays is the fastest).
+        self.low = np.full((2, m, rays), _NS_LO)
+        self.low[1] = T_MIN
         self.fail2 = np.empty((2, m, rays), dtype=bool)
         self.fail = np.empty((m, rays), dtype=bool)
         self.fail_ns, self.fail_t = self.fail2
@@ -221,22 +224,7 @@ class Caster:
             np.take(surfaces.table, rows, axis=1, out=self.table)
         self.e_y[...] = self.table[3]
         self.e_x[...] = self.table[2]
-        self.heights[...] = self.table[4][:, None]
-        if self.low_level is not None:
-            self.low_level[1] = self.table[5][:, None]
-
-    def low(self, tilted: bool) -> FloatArray:
-        """The failing side of ``-s >= -(1 + eps)`` and ``t > t_min``, for each
-        entry of ``[-s, t]`` (full arrays: comparing same-shaped arrays is
-        the fastest); a level beam's ``t_min`` drops the surfaces below it."""
-        m, rays = self.inv.shape
-        low = np.full((2, m, rays), _NS_LO)
-        low[1] = T_MIN if tilted else self.table[5][:, None]
-        if tilted:
-            self.low_tilted = low
-        else:
-            self.low_level = low
-        return low
+        self.heights_loaded = False  # copied into self.heights by a tilted cast
 
     def cast(
         self,
@@ -253,9 +241,9 @@ class Caster:
 
         With ``tilt`` (rad, the beam's elevation) the ray at horizontal
         distance ``t`` is at height ``h0 + t tan(tilt)``, and meets only the
-        surfaces whose height range holds it; a level beam meets the surfaces
-        not lower than ``h0``.  A ray from a non-finite position meets
-        nothing.
+        surfaces whose height range holds it; a level beam meets them all
+        (cast it against :meth:`Surfaces.level`).  A ray from a non-finite
+        position meets nothing.
         """
         rays = self.rays
         if not (math.isfinite(x) and math.isfinite(y)):
@@ -281,12 +269,14 @@ class Caster:
         np.multiply(self.mns, inv, out=self.ns)
         t = np.multiply(self.nt, inv, out=self.t)
         # A ray misses where -s > eps, -s <= -(1 + eps) or t <= t_min.
-        low = self.low_tilted if tilt else self.low_level
-        np.less_equal(self.x, self.low(bool(tilt)) if low is None else low, out=fail2)
+        np.less_equal(self.x, self.low, out=fail2)
         np.logical_or(self.fail_ns, self.fail_t, out=fail)
         fail |= np.greater(self.ns, _NS_HI, out=self.fail_ns)
         t_every = np.where(fail, np.inf, t) if every else None
         if tilt:
+            if not self.heights_loaded:
+                self.heights[...] = self.table[4][:, None]
+                self.heights_loaded = True
             zt = np.multiply(t, math.tan(tilt), out=self.zt)
             zt += h0
             fail |= np.less(zt, 0.0, out=self.fail_ns)

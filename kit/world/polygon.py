@@ -66,7 +66,7 @@ class PolygonWorld:
     #: wedge (fewer ray-segment tests; not worth its own cost in small rooms).
     cull_above = 200
     #: The culled subsets are cast in sizes rounded up to a multiple of this.
-    cull_block = 64
+    cull_block = 32
 
     def __init__(
         self,
@@ -171,7 +171,9 @@ class PolygonWorld:
         self._directivity: FloatArray | None = None
         if sensor.pattern == "piston" and half > 0:
             self._directivity = np.asarray(piston_directivity(self._offsets, half))
-        self._surfaces = Surfaces.of(self._a, self._b, self._heights, sensor.height)
+        self._surfaces = Surfaces.of(self._a, self._b, self._heights)
+        # A level beam passes over the surfaces lower than the sensor.
+        self._level = self._surfaces.level(sensor.height)
         self._tables = em.EchoTables.of(
             self._a,
             self._b,
@@ -262,30 +264,32 @@ class PolygonWorld:
         ``self._surfaces``.  Above :attr:`cull_above` surfaces, a fan first
         drops the surfaces out of its wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
+        surfaces = self._surfaces if tilt else self._level
         big = len(self._a) > self.cull_above and self._cullable
         if not (cull and big and math.isfinite(x) and math.isfinite(y)):
-            key: tuple[int, ...] = (get_ident(), len(alpha))  # per thread
+            # A caster per thread, ray count and beam (level or tilted).
+            key: tuple[int, ...] = (get_ident(), len(alpha), bool(tilt))
             caster = self._casters.get(key)
             if caster is None:
-                caster = self._casters[key] = Caster(self._surfaces, len(alpha))
+                caster = self._casters[key] = Caster(surfaces, len(alpha))
             return caster.cast(x, y, alpha, tilt, h0, every)
         idx = self._in_fan(x, y, alpha)
-        # A caster per thread, ray count and subset size rounded up (the subset
-        # padded with row 0, the sentinel that no ray meets).
+        # The same, and by subset size rounded up (the subset padded with row
+        # 0, the sentinel that no ray meets).
         size = -(-(len(idx) + 1) // self.cull_block) * self.cull_block
         rows = np.zeros(size, dtype=np.intp)
         rows[1 : len(idx) + 1] = idx + 1
-        key = (get_ident(), len(alpha), size)
+        key = (get_ident(), len(alpha), bool(tilt), size)
         caster = self._casters.get(key)
         if caster is None:
-            caster = Caster(self._surfaces, len(alpha), rows=rows)
+            caster = Caster(surfaces, len(alpha), rows=rows)
             self._casters[key] = caster
         else:
-            caster.load(self._surfaces, rows)
+            caster.load(surfaces, rows)
         hits = caster.cast(x, y, alpha, tilt, h0, every)
         t_every = None
         if hits.t_every is not None:
-            t_every = np.full((len(self._surfaces), len(alpha)), np.inf)
+            t_every = np.full((len(surfaces), len(alpha)), np.inf)
             t_every[rows[1 : len(idx) + 1]] = hits.t_every[1 : len(idx) + 1]
         return hits._replace(row=rows[hits.row], t_every=t_every)
 
