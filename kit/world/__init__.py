@@ -56,7 +56,7 @@ The echo model of :meth:`PolygonWorld.echo`
 6. **Noise, counter, limits.**  Gaussian range noise of standard deviation
    ``sensor.noise`` (1 cm: two readings of one target differ by less than 5 cm,
    sec. 3-3); then the counter of eqs. (1)-(3) quantises the range
-   (``sensor.range_of(sensor.counts(r))``, the speed of sound from
+   (:meth:`Sensor.quantise`, ``range_of(counts(r))``, the speed of sound from
    ``sensor.temperature``); readings below ``sensor.range_min`` (9.45 mm) or
    above ``sensor.range_max`` (8 m) are rejected (sec. 3-2).
 7. **Misreadings.**  With probability ``sensor.misread`` (default 0) a reading

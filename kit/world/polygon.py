@@ -311,6 +311,8 @@ class PolygonWorld:
         out |= ((cx * wax + cy * way) < eps) & ((cx * wbx + cy * wby) < eps)
         return np.flatnonzero(~out)
 
+    # (The signature of the World protocol's echo, kit.world.shapes: the same
+    # lines by design.)
     def echo(
         self,
         x: float,
