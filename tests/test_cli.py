@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from kit.cli import build_parser, finite_float
+from kit.cli import build_parser
+from kit.options import finite_float
 
 # Every float option of every command, with the arguments it needs.
 FLOAT_FLAGS = [

@@ -310,7 +310,7 @@ def test_a_negative_seed_is_refused_before_anything_runs(
 
 
 def test_seed_zero_is_a_seed():
-    from kit.cli import seed
+    from kit.options import seed
 
     assert seed("0") == 0 and seed("12345") == 12345
 

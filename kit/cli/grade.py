@@ -10,9 +10,9 @@ from pathlib import Path
 from typing import Any
 
 from kit import grading
-from kit.cli import add_folder_option, bounded
+from kit.cli import add_folder_option
 from kit.errors import KitError
-from kit.grading.checks import seconds
+from kit.options import bounded, seconds
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -23,15 +23,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from kit.cli import (
-    ECHO_SEED,
-    add_folder_option,
-    add_seed_option,
-    bounded,
-    finite_float,
-    seed,
-)
+from kit.cli import ECHO_SEED, add_folder_option, add_seed_option
 from kit.errors import KitError
+from kit.options import bounded, finite_float, seed
 
 if TYPE_CHECKING:
     from kit.scenario import Scenario

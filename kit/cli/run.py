@@ -21,8 +21,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from kit.cli import add_folder_option, add_seed_option, bounded
+from kit.cli import add_folder_option, add_seed_option
 from kit.errors import KitError
+from kit.options import bounded
 
 #: The marker file present while a run writes into its folder.
 MARKER = ".kit-run-in-progress"

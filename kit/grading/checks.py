@@ -9,9 +9,7 @@ student's sandboxed worker, so nothing here can be reached by student code.
 
 from __future__ import annotations
 
-import argparse
 import importlib
-import math
 import os
 import traceback
 from collections.abc import Callable, Sequence
@@ -313,28 +311,3 @@ def hint_for(exc: BaseException, timeout: float = DEFAULT_TIMEOUT) -> str:
         first = str(exc).split("\nassert ")[0].strip()
         return first or "a check of the grader failed"
     return f"the grader failed with {type(exc).__name__}: {exc}"
-
-
-def seconds(text: str) -> float:
-    """A time limit from the command line: a positive, finite number of seconds.
-
-    Examples
-    --------
-    >>> seconds("2.5")
-    2.5
-    >>> seconds("0")
-    Traceback (most recent call last):
-    ...
-    argparse.ArgumentTypeError: must be a positive number of seconds, got '0'
-    """
-    from kit.cli import finite_float  # the command line's one reading of a number
-
-    try:
-        value = finite_float(text)
-    except argparse.ArgumentTypeError:
-        value = math.nan
-    if not value > 0:
-        raise argparse.ArgumentTypeError(
-            f"must be a positive number of seconds, got {text!r}"
-        )
-    return value

@@ -38,7 +38,6 @@ from kit.grading.checks import (
     GradeTimeout,
     hint_for,
     reference_mode,
-    seconds,
 )
 from kit.grading.exercises import (
     copied_source,
@@ -48,6 +47,7 @@ from kit.grading.exercises import (
     stub_targets,
 )
 from kit.grading.report import ItemRecord, TestRecord, score_lines
+from kit.options import seconds
 
 if TYPE_CHECKING:
     from kit.grading.remote import RemoteExercise, Session

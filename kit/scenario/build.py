@@ -415,7 +415,7 @@ class Builder:
             )
             rad = self.value(value, "radius", sub, f"room.obstacles[].{kind}.radius")
             sides = self.value(value, "sides", sub, f"room.obstacles[].{kind}.sides")
-            if None in (c, rad) or not self.budget(sides, sub):
+            if c is None or rad is None or not self.budget(sides, sub):
                 return None
             return kw.circle(c, rad, sides)
         v = {f.key: self.value(value, f.key, sub, f.path) for f in rows}
