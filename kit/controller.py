@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 #: NN1's readings of a cone (the ``robot.nn1_inputs`` option, :func:`nn1_inputs`).
-NN1_INPUTS = ("map", "cone", "constant")
+NN1_INPUTS = ("map", "cone", "pings", "constant")
 #: Who decides which ways are obstructed (the ``robot.navigator`` option).
 NAVIGATORS = ("nn1", "threshold")
 
@@ -69,7 +69,7 @@ class ScanPlan:
         Pings per cone, averaged.
     key_cell : float, m
         Positions are compared on a lattice of half this size (loop detection).
-    nn1_inputs : {"map", "cone", "constant"}
+    nn1_inputs : {"map", "cone", "pings", "constant"}
         What NN1 reads on each cone's arc (:func:`nn1_inputs`).
     navigator : {"nn1", "threshold"}
         NN1 decides, or the rule "any input > 0" per direction (an ablation).
@@ -279,6 +279,22 @@ def nn1_inputs(
 
       .. math:: e_i = P_O(\\theta_i) \\, \\frac{1}{m} \\sum_j P_O(\\delta = r_j);
 
+    - ``"pings"``: each ping read as its own probability
+      profile (sec. 1: "the reading is a probability that the area is empty
+      or occupied"; sec. 3-3: the readings of a position are averaged "to
+      enhance the occupancy and emptiness certainties"), eq. (7) on the
+      cells of that ping's arc, with P_O(delta) of eq. (8) at each cell's
+      centre (sec. 8: a cell's content "depends on its own position within
+      the sensor cone") and P_O(theta) of eq. (9) at its sector's middle;
+      a ping without an echo, or with its echo beyond ``safety``, counts 0;
+      averaged over the m pings,
+
+      .. math:: e_i = \\frac{1}{m} \\sum_{j: r_j \\le s} P_O(\\theta_i) \\,
+                P_O(\\delta = d_{ij}; R = r_j),
+
+      d_ij the distance from the sensor to the centre of cell i of ping j's
+      arc.  The gate is per ping, so a wall at the safety distance that one
+      ping of two reads within it is seen (docs/PAPER.md, 4.4);
     - ``"constant"``: eq. (7) on the arc itself, :func:`cone_inputs` (7/16,
       15/16, 15/16, 7/16 for n = 4, whatever the echo: NN1 then sees three
       booleans).
@@ -294,10 +310,11 @@ def nn1_inputs(
     r : float or None, m
         The cone's averaged range; None when no echo came back.
     safety : float, m
-    reading : {"map", "cone", "constant"}
+    reading : {"map", "cone", "pings", "constant"}
     n : int
     pings : sequence of (float or None), optional
-        The cone's pings' ranges, m (``"cone"``; default: one ping at ``r``).
+        The cone's pings' ranges, m (``"cone"``, ``"pings"``; default: one
+        ping at ``r``).
 
     Returns
     -------
@@ -312,8 +329,14 @@ def nn1_inputs(
     [0.769, 0.769, 0.769, 0.769]
     >>> nn1_inputs(g, 0.3, 1.0, 0.0, 1.0, 1.2, "cone", pings=[1.0, None]).tolist()
     [0.21875, 0.46875, 0.46875, 0.21875]
+    >>> nn1_inputs(g, 0.3, 1.0, 0.0, 0.97, 1.2, "pings", pings=[0.97, None]).round(3)
+    array([0.212, 0.454, 0.454, 0.212])
     >>> nn1_inputs(g, 0.3, 1.0, 0.0, 1.0, 0.9, "map").tolist()  # beyond the safety
     [0.0, 0.0, 0.0, 0.0]
+    >>> nn1_inputs(g, 0.3, 1.0, 0.0, 0.95, 0.9, "cone", pings=[0.9, 1.0]).tolist()
+    [0.0, 0.0, 0.0, 0.0]
+    >>> nn1_inputs(g, 0.3, 1.0, 0.0, 0.95, 0.9, "pings", pings=[0.9, 1.0]).round(3)
+    array([0.171, 0.366, 0.366, 0.171])
     """
     if reading == "constant":
         return cone_inputs(grid, x, y, bearing, r, safety, n)
@@ -322,6 +345,8 @@ def nn1_inputs(
     n = int(n)
     if n < 1:
         raise ValueError(f"n must be an int >= 1, got {n!r}")
+    if reading == "pings":
+        return _ping_inputs(grid, x, y, bearing, r, safety, n, pings)
     if r is None or not r <= safety:
         return np.zeros(n)
     rows, cols = grid.arc_cells(x, y, bearing, r, n)
@@ -334,6 +359,36 @@ def nn1_inputs(
     echoed = np.array([q for q in rs if q is not None], dtype=float)
     agree = float(np.sum(eq.po_delta(echoed, r, eps))) / len(rs)  # eq. (8)
     return cone_inputs(grid, x, y, bearing, r, safety, n) * agree
+
+
+def _ping_inputs(
+    grid: OccupancyGrid,
+    x: float,
+    y: float,
+    bearing: float,
+    r: float | None,
+    safety: float,
+    n: int,
+    pings: Sequence[float | None] | None,
+) -> NDArray[np.float64]:
+    """The ``"pings"`` reading of :func:`nn1_inputs`: each ping's eq. (7) on
+    its arc's cells, gated by the safety distance ping by ping, averaged."""
+    rs = [r] if pings is None else list(pings)
+    if not rs:
+        raise ValueError("pings must hold at least one range (or None)")
+    omega = float(getattr(grid, "omega", _OMEGA))
+    eps = getattr(grid, "eps", None) or getattr(grid, "cell", _CELL)
+    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
+    po_theta = np.asarray(eq.po_theta(theta, omega), dtype=float)  # eq. (9)
+    out = np.zeros(n)
+    for q in rs:
+        if q is None or not q <= safety:
+            continue
+        rows, cols = grid.arc_cells(x, y, bearing, q, n)
+        cx, cy = grid.g2w(cols, rows)
+        d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
+        out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
+    return out / len(rs)
 
 
 def controller(

@@ -49,6 +49,61 @@ def test_the_cone_reading_is_graded_by_the_pings_agreement():
     assert kc.nn1_inputs(g, 1.0, 1.0, 0.0, 0.5, 0.6, "constant").tolist() == ARC
 
 
+def test_the_pings_reading_is_each_pings_profile_on_its_arc_cells_averaged():
+    g = _wall_ahead()
+    x, y = 1.0, 1.0
+    rows, cols = g.arc_cells(x, y, 0.0, 0.5)
+    cx, cy = g.g2w(cols, rows)
+    d = np.hypot(cx - x, cy - y)  # eq. (8) at each arc cell's own centre
+    profile = np.multiply(ARC, 1 - ((d - 0.5) / g.eps) ** 2)
+    both = kc.nn1_inputs(g, x, y, 0.0, 0.5, 0.6, "pings", pings=[0.5, 0.5])
+    np.testing.assert_allclose(both, profile)
+    one = kc.nn1_inputs(g, x, y, 0.0, 0.5, 0.6, "pings", pings=[0.5, None])
+    np.testing.assert_allclose(one, profile / 2)
+    # Graded by where the cells lie in the band: not the fixed sector values.
+    assert not np.allclose(both, ARC) and np.all((both > 0) & (both <= 1))
+    # The gate is per ping: an average beyond the safety with one ping within
+    # it is half seen, where the averaged readings are silent.
+    half = kc.nn1_inputs(g, x, y, 0.0, 0.605, 0.6, "pings", pings=[0.59, 0.62])
+    assert np.all(half > 0) and half.max() < 0.5
+    for reading in ("cone", "constant", "map"):
+        silent = kc.nn1_inputs(g, x, y, 0.0, 0.605, 0.6, reading, pings=[0.59, 0.62])
+        assert silent.tolist() == [0.0] * 4
+
+
+def test_the_pings_reading_varies_with_the_position_in_the_cell():
+    g = OccupancyGrid(20, 10, 0.2)
+    seen = {
+        tuple(kc.nn1_inputs(g, 1.0 + dx, 1.0, 0.0, 0.5, 0.6, "pings").round(3))
+        for dx in np.linspace(0.0, 0.19, 8)
+    }
+    assert len(seen) >= 4
+
+
+def test_shipped_nn1_reads_the_pings_arcs_as_table1():
+    """Every arc the pings reading gives (one ping or both, any cell offset)."""
+    net = nets.load_nn1()
+    g = OccupancyGrid(40, 40, 0.2)
+    rng = np.random.default_rng(1)
+    arcs = []
+    for _ in range(200):
+        x, y = rng.uniform(3.0, 5.0, 2)
+        q = rng.uniform(0.05, 0.6, 2)
+        pings = [q[0], None] if rng.random() < 0.5 else list(q)
+        arcs.append(
+            kc.nn1_inputs(
+                g, x, y, rng.uniform(-np.pi, np.pi), q.mean(), 0.6, "pings", pings=pings
+            )
+        )
+    arcs = np.array(arcs)
+    assert np.all(arcs.max(axis=1) > 0)
+    k = np.arange(8)
+    Y = np.stack([(k >> 2) & 1, (k >> 1) & 1, k & 1], axis=1).astype(bool)
+    for i in range(0, len(arcs) - 2, 3):
+        X = np.where(np.repeat(Y, 4, axis=1), arcs[i : i + 3].ravel(), 0.0)
+        assert net.predict(X).tolist() == Y.tolist()
+
+
 @pytest.mark.parametrize("reading", kc.NN1_INPUTS)
 @pytest.mark.parametrize("r", [None, 0.61, 5.0, float("nan")])
 def test_every_reading_is_zero_without_an_echo_within_the_safety(reading, r):
