@@ -279,7 +279,7 @@ def nn1_inputs(
 
       .. math:: e_i = P_O(\\theta_i) \\, \\frac{1}{m} \\sum_j P_O(\\delta = r_j);
 
-    - ``"pings"``: each ping read as its own probability
+    - ``"pings"`` (the default): each ping read as its own probability
       profile (sec. 1: "the reading is a probability that the area is empty
       or occupied"; sec. 3-3: the readings of a position are averaged "to
       enhance the occupancy and emptiness certainties"), eq. (7) on the
@@ -380,13 +380,17 @@ def _ping_inputs(
     eps = getattr(grid, "eps", None) or getattr(grid, "cell", _CELL)
     theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
     po_theta = np.asarray(eq.po_theta(theta, omega), dtype=float)  # eq. (9)
+    centre = getattr(grid, "g2w", None)
     out = np.zeros(n)
     for q in rs:
         if q is None or not q <= safety:
             continue
-        rows, cols = grid.arc_cells(x, y, bearing, q, n)
-        cx, cy = grid.g2w(cols, rows)
-        d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
+        if centre is None:  # a grid that does not place its cells: the arc itself
+            d = np.full(n, float(q))
+        else:
+            rows, cols = grid.arc_cells(x, y, bearing, q, n)
+            cx, cy = centre(cols, rows)
+            d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
         out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
     return out / len(rs)
 

@@ -197,7 +197,7 @@ def test_scenario_fields_reach_the_plan():
     )
     plan = sim.plan_of(sc)
     assert (plan.nn1_inputs, plan.navigator) == ("map", "threshold")
-    assert (ks.from_dict({"name": "y"}).robot.nn1_inputs, plan.pings) == ("cone", 2)
+    assert (ks.from_dict({"name": "y"}).robot.nn1_inputs, plan.pings) == ("pings", 2)
     assert math.isclose(plan.safety, 3 * 0.19812)
 
 

@@ -116,8 +116,10 @@ def test_whole_runs_are_unchanged():
     # room's map was recorded again when its beam took the grid's defaults
     # (30 deg, one cell): the code before and after the echo's speed-up gave
     # the same digests for all three runs; and again for NN2's classes when
-    # NN2 was trained again (the events' digests did not move).
-    assert run(CLUTTERED, 1) == ("c043fa7f85493b0c", "05100b049234df94")
+    # NN2 was trained again (the events' digests did not move); and again for
+    # the cluttered room when NN1's default reading became ``pings`` (the
+    # tiny room's runs did not move).
+    assert run(CLUTTERED, 1) == ("09b246d6b4a61269", "6c76fea60961cf6e")
     tiny = ROOT / "scenarios" / "tiny_room.yaml"
     assert run(tiny, 7) == ("cfac4963708533b4", "0bb35ea2f1be4f77")
     assert run(tiny, 1, "logodds") == ("5a3438a4278ca76d", "d70f6d378bfdb36a")

@@ -952,12 +952,14 @@ def test_a_dotted_override_is_checked_by_the_same_table():
 # fields: the same bytes of p, state, classes and truth.  Recorded again when
 # the paper rooms took the grid's default beam (30 deg, one cell), with the
 # code before the table and after it giving the same digests, and again when
-# NN2 was retrained (kit train nn2: the classes; p, state and truth kept).
+# NN2 was retrained (kit train nn2: the classes; p, state and truth kept),
+# and again when NN1's default reading became ``pings`` (the cluttered room and
+# the L-shaped flat: new trajectories; the other three rooms kept theirs).
 SHIPPED_MAPS = {
     "tiny_room": "a30fa833b0674d23beb17dcefbcd10bd88eeceef6184ac3522257fb50071ebba",
     "divided_room": "afdd957e1b3f2cce83fc7914da4497856d191658c53bc08c9cae3c91d4be7d10",
-    "cluttered_room": "40f1d29fd0f1ad4b6f7c1faadd0956d47a3fcf284bd3526ee79277c466ddb161",  # noqa: E501
-    "l_shaped_flat": "3d503f37584969b6d977204d34d69fa62128c3fd4ae7a7f515d2a7b1a9d9900f",
+    "cluttered_room": "98901310fc311f12e6aa9ac03f10096bb165354c52176ee4560a398a9d3ae78e",  # noqa: E501
+    "l_shaped_flat": "71a91aa9f3aa6f3bac24f0ea466c64ec7a0042f213d921cd8d79e7ec60aadf28",
     "slanted_wall": "e4d24daf2973778a067782b2ad0135cc71ce3836d8efbc699723949b6f6717e8",
 }
 

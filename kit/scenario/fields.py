@@ -183,7 +183,7 @@ robot.scans                  | list    | [{start: [10.5, 10.5], heading: 0}] | |
 robot.scans[].start          | point   |         | cells   |            | cell |
 robot.scans[].heading        | float   | 0       | deg     |            | rad  |
 robot.stop                   | point   |         | cells   |            | cell | where the last scan stops (default: when the trajectory repeats)
-robot.nn1_inputs             | map/cone/pings/constant | cone | | |     | sec. 5-1: what NN1 reads on each cone's arc (kit.controller.nn1_inputs)
+robot.nn1_inputs             | map/cone/pings/constant | pings | | |    | sec. 1, 3-3, 5-1, 8: what NN1 reads on each cone's arc, each ping a probability profile (kit.controller.nn1_inputs; docs/PAPER.md 4.4)
 robot.navigator              | nn1/threshold | nn1 |       |            |      | who decides the obstructed ways: NN1, or the rule "any input > 0"
 """  # noqa: E501
 
