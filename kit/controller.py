@@ -2,7 +2,7 @@
 
 At each position the controller reads three cones (right, ahead, left), fuses
 them into the grid, asks NN1 which ways are obstructed (its inputs:
-:func:`cone_inputs`) and moves the way :func:`kit.nets.choose_direction`
+:func:`nn1_inputs`) and moves the way :func:`kit.nets.choose_direction`
 favours.  It uses only the :class:`kit.rig.Rig` protocol, so the simulated rig
 (:class:`kit.rig.simulated.SimRig`) and a serial one plug in unchanged.
 """
@@ -411,9 +411,9 @@ def controller(
     goes back and forth, right-to-left then left-to-right, as the paper's rod
     does), ``plan.pings`` pings per cone averaged (no-echo pings are left out of
     the average; no echo if none came back); integrate the three cones into
-    ``grid``; NN1 on the 12 cone-arc inputs (:func:`cone_inputs`: 4 per cone,
-    the cone's P_O on its arc, zero when the echo is absent or beyond
-    ``plan.safety``) -> ``choose_direction`` -> move: ahead is one step,
+    ``grid``; NN1 on the 12 cone-arc inputs (:func:`nn1_inputs`, as
+    ``plan.nn1_inputs`` reads them: 4 per cone, zero when the echo is absent
+    or beyond ``plan.safety``) -> ``choose_direction`` -> move: ahead is one step,
     left/right a 90 deg turn then one step, back a 180 deg turn.
 
     The safety rule, a guard behind NN1: a cone whose averaged echo is within

@@ -29,13 +29,17 @@
 # > without saying whether they are the cone's own values or the map's after fusion. The
 # > kit offers both (`robot.nn1_inputs`, `kit.controller.nn1_inputs`): `map`, the arc
 # > cells' fused certainty max(v, 0) after this position's readings (the paper's
-# > reading); `cone` (the default), the cone's own $P_O$ (eq. 7) at the middle of four
-# > sectors of its arc times the agreement of its pings (eq. 8 at each ping's range);
-# > `constant`,
-# > $P_O$ on the arc alone. All are zero when no echo lies within the safety distance.
-# > Measured against the world's truth, `cone` is the most accurate: the map's cells
-# > fail beside walls the ahead cones wrongly emptied (lesson 09), where the side echo
-# > comes from half a metre away but the map reads 0.
+# > reading); `pings` (the default), each ping's own $P_O$ (eq. 7) on the four cells of
+# > its arc, $P_O(\theta)$ at the sector's middle times $P_O(\delta)$ at the cell's
+# > centre, averaged over the pings; `cone`, the cone's $P_O$ at the middle of four
+# > sectors times the agreement of its pings (eq. 8 at each ping's range); `constant`,
+# > $P_O$ on the arc alone. All are zero when no echo lies within the safety distance
+# > (`pings` asks it of each ping, the others of the averaged range).
+# > Measured against the world's truth, `pings` is the most accurate: a wall at exactly
+# > the safety distance that one ping of two reads within it is heard, where the
+# > averaged range can fall just beyond; the map's cells fail beside walls the ahead
+# > cones wrongly emptied (lesson 09), where the side echo comes from half a metre away
+# > but the map reads 0.
 #
 # **Its outputs** say which ways are obstructed. It was trained on the eight patterns
 # of Table 1 and pruned from 12 hidden neurones by weight elimination (ref. [18]).
@@ -201,16 +205,16 @@ plt.show()
 # distance (`kit.metrics.obstructed`: rays across the sensor's fan, no noise). The run's
 # `metrics["nn1"]` scores NN1's three answers and the rule "any input > 0" on the same
 # inputs. Where do they disagree, and who is right? NN1 calls an arc "free" only when
-# its values are faint (below about 0.03): with the `cone` reading that never happens,
-# so NN1 and the rule agree everywhere; their misses are walls the sonar does not hear
-# (a surface tilted beyond its critical angle, a table below the beam), which no
-# network fed by the echo can see. With the `map` reading NN1 and the rule both say
-# "free" beside walls the map has emptied: compare the two readings.
+# its values are faint (below about 0.03): with the `pings` or `cone` reading that
+# never happens, so NN1 and the rule agree everywhere; their misses are walls the
+# sonar does not hear (a surface tilted beyond its critical angle, a table below the
+# beam), which no network fed by the echo can see. With the `map` reading NN1 and the
+# rule both say "free" beside walls the map has emptied: compare the readings.
 
 # %%
 from dataclasses import replace
 
-for reading in ("cone", "map"):
+for reading in ("pings", "cone", "map"):
     run = sim.run(replace(tiny, robot=replace(tiny.robot, nn1_inputs=reading)))
     n = run.metrics["nn1"]
     print(

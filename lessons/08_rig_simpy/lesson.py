@@ -141,8 +141,10 @@ print(
 # The simplest reading is the cone's own $P_O$ (eq. 7) at the middle of four sectors:
 # your `cone_inputs`, four positive values or four zeros. Zeros mean "free": no echo,
 # or an echo beyond the safety distance (3 cells here). The shipped rooms grade these
-# values by how well the cone's pings agree (`robot.nn1_inputs: cone`, the default),
-# or read the map's arc cells instead (`map`, the paper's "cells contents"); lesson 07
+# values by where each arc cell lies in each ping's band, ping by ping
+# (`robot.nn1_inputs: pings`, the default), or by how well the cone's pings agree
+# (`cone`), or read the map's arc cells instead (`map`, the paper's "cells
+# contents"); lesson 07
 # compares the readings. Move the safety distance and see the inputs of the last
 # position of the run appear and disappear.
 
