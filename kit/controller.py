@@ -370,21 +370,16 @@ def _ping_inputs(
     rs = [r] if pings is None else list(pings)
     if not rs:
         raise ValueError("pings must hold at least one range (or None)")
-    omega = float(getattr(grid, "omega", _OMEGA))
-    eps = getattr(grid, "eps", None) or getattr(grid, "cell", _CELL)
+    omega, eps = grid.omega, grid.eps
     theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
     po_theta = np.asarray(eq.po_theta(theta, omega), dtype=float)  # eq. (9)
-    centre = getattr(grid, "g2w", None)
     out = np.zeros(n)
     for q in rs:
         if q is None or not q <= safety:
             continue
-        if centre is None:  # a grid that does not place its cells: the arc itself
-            d = np.full(n, float(q))
-        else:
-            rows, cols = grid.arc_cells(x, y, bearing, q, n)
-            cx, cy = centre(cols, rows)
-            d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
+        rows, cols = grid.arc_cells(x, y, bearing, q, n)
+        cx, cy = grid.g2w(cols, rows)
+        d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
         out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
     return out / len(rs)
 
@@ -445,10 +440,9 @@ def controller(
             x, y, h = rig.pose()
             now = int(env.now)  # integer ticks (kit.rig.US per second)
             trace.trajectory.append((now, x, y, h, k))
-            visit = getattr(grid, "visit", None)
-            if visit is not None:  # the way from the last position of this scan
-                last = trace.trajectory[-2] if len(trace.trajectory) > 1 else None
-                visit(*(last[1:3] if last and last[4] == k else (x, y)), x, y)
+            # The way from the last position of this scan (model.free_footprint).
+            last = trace.trajectory[-2] if len(trace.trajectory) > 1 else None
+            grid.visit(*(last[1:3] if last and last[4] == k else (x, y)), x, y)
             if (
                 plan.stop is not None
                 and k == len(plan.scans) - 1

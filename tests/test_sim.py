@@ -211,6 +211,14 @@ class StandInGrid:
             rows, cols = self.v.shape
             self.v[min(max(w, 0), rows - 1), min(max(c, 0), cols - 1)] = 0.8
 
+    def g2w(self, cols, rows):
+        return (np.asarray(cols) + 0.5) * self.cell, (
+            np.asarray(rows) + 0.5
+        ) * self.cell
+
+    def visit(self, x0, y0, x1, y1):
+        """The grid's free footprint, off here."""
+
     def arc_cells(self, x, y, bearing, r, n=4):
         c = int((x + r * math.cos(bearing)) / self.cell)
         w = int((y + r * math.sin(bearing)) / self.cell)
