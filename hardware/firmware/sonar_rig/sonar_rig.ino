@@ -53,7 +53,7 @@ static uint32_t hw_echo_us(void) {
   digitalWrite(PIN_TRIG, HIGH);  // a 10 us trigger: the module sends its burst
   delayMicroseconds(10);
   digitalWrite(PIN_TRIG, LOW);
-  uint32_t us = pulseIn(PIN_ECHO, HIGH, ECHO_TIMEOUT_US);  // 0 on timeout
+  uint32_t us = pulseInLong(PIN_ECHO, HIGH, ECHO_TIMEOUT_US);  // 0 on timeout
   return us >= ECHO_MAX_US ? 0 : us;                        // 0: no echo
 }
 
