@@ -13,6 +13,10 @@
 //     and tilt of a ping are where the rotors really are;
 //   - a differential-drive base decoded from the motor driver's PWM and DIR
 //     pins (base.h), which follows the firmware's drive and turn commands;
+//   - a home switch per axis on its pin (to GND, the firmware's INPUT_PULLUP):
+//     a tab closes it while the rotor stands where it started, modulo a turn
+//     (pan pointing right, tilt level), for a build with HAVE_HOME_SWITCHES 1;
+//     a build without switches never reads them;
 //   - the Uno's reset when the host opens the port (DTR): the firmware starts
 //     afresh and says V, the base and the rotors stay where they are.
 //
@@ -86,6 +90,8 @@ typedef struct rig_t {
   stepper_t axis[2];
   base_t base;
   hcsr04_t sonar;
+  avr_irq_t *home_pin[2];  // the home switches' input pins
+  int8_t home[2];          // each switch closed (1), open (0), not yet told (-1)
   FILE *kit_out;     // the kit's pipe (our original standard output)
   FILE *trace;
   char line[96];     // the firmware's serial line under way, for the trace
@@ -118,13 +124,52 @@ static void trace(const char *fmt, ...) {
   va_end(ap);
 }
 
+static const uint8_t home_pins[2] = {PIN_PAN_HOME, PIN_TILT_HOME};
+
+// A home switch is closed while its rotor stands where it started, modulo a
+// turn: closed pulls the pin low, open leaves it to the pull-up.  The levels
+// are also the pins' external pulls, or simavr would raise an INPUT_PULLUP
+// pin to 1 whenever the firmware writes its port.
+static void switch_changed(int a) {
+  stepper_t *m = &rig.axis[a];
+  stepper_settle(m, now_us());
+  int8_t closed = m->rotor % m->steps_per_rev == 0;
+  int8_t was = rig.home[a];
+  if (closed == was) return;
+  rig.home[a] = closed;
+  char name = pin_port(home_pins[a]);
+  avr_ioport_external_t ext = {.name = (unsigned long)name, .mask = 0, .value = 0};
+  for (int k = 0; k < 2; ++k) {
+    if (pin_port(home_pins[k]) != name) continue;
+    ext.mask |= 1u << pin_bit(home_pins[k]);
+    if (rig.home[k] != 1) ext.value |= 1u << pin_bit(home_pins[k]);
+  }
+  avr_ioctl(rig.avr, AVR_IOCTL_IOPORT_SET_EXTERNAL(name), &ext);
+  // simavr passes on only a change of the pin's IRQ, and a reset clears PIN
+  // without it: after one, raise the other level first.
+  if (was < 0) avr_raise_irq(rig.home_pin[a], closed);
+  avr_raise_irq(rig.home_pin[a], !closed);
+  trace("%s switch %d", m->name, closed);
+}
+
+// STEPPER_REACH_US after a coil change the rotor has got where it was pulled.
+static avr_cycle_count_t rotor_arrived(avr_t *avr, avr_cycle_count_t when, void *p) {
+  (void)avr;
+  (void)when;
+  switch_changed((int)(intptr_t)p);
+  return 0;
+}
+
 static void coils_changed(void) {
   static const uint8_t *pins[2] = {PAN_PINS, TILT_PINS};
   for (int a = 0; a < 2; ++a) {
     uint8_t pattern = 0;
     for (int i = 0; i < 4; ++i) pattern |= level(pins[a][i]) << i;
-    if (stepper_coils(&rig.axis[a], pattern, now_us()))
+    if (stepper_coils(&rig.axis[a], pattern, now_us())) {
       trace("%s coils %X", rig.axis[a].name, pattern);
+      avr_cycle_timer_register_usec(rig.avr, STEPPER_REACH_US + 1, rotor_arrived,
+                                    (void *)(intptr_t)a);
+    }
   }
 }
 
@@ -254,6 +299,10 @@ static void reset_board(uart_pty_t *pty) {
   rig.sonar.busy = 0;
   avr_raise_irq(rig.sonar.echo, 0);
   hcsr04_trig(&rig.sonar, 0);
+  for (int a = 0; a < 2; ++a) {  // the reset let go of the pins: tell them again
+    rig.home[a] = -1;
+    switch_changed(a);
+  }
   rig.line_len = 0;
   avr_cycle_timer_register(avr, avr_usec_to_cycles(avr, 10000), watch_kit, NULL);
   avr_cycle_timer_register(avr, avr_hz_to_cycles(avr, 1000), uart_pty_flush_timer, pty);
@@ -382,6 +431,12 @@ int main(int argc, char **argv) {
   hcsr04_init(&rig.sonar, avr,
               avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(pin_port(PIN_ECHO)), pin_bit(PIN_ECHO)),
               ask_kit, NULL);
+  for (int a = 0; a < 2; ++a) {
+    rig.home_pin[a] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(pin_port(home_pins[a])),
+                                    pin_bit(home_pins[a]));
+    rig.home[a] = -1;
+    switch_changed(a);
+  }
   avr_cycle_timer_register(avr, avr_usec_to_cycles(avr, 10000), watch_kit, NULL);
 
   fprintf(rig.kit_out, "port %s\n", pty.pty.slavename);
