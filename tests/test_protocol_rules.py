@@ -1,11 +1,13 @@
 """Every rule of hardware/PROTOCOL.md, line by line, against each rig backend.
 
 A backend is one implementation of the rig's side of the protocol: the emulator
-(:class:`kit.rig.emulator.Board`) and the firmware's own rig core built for this
-PC (``host_test rig``, from ``hardware/firmware/sonar_rig``).  Each test sends a
-script of lines to a fresh rig (a reset) and checks the replies, so the two must
-answer every line identically; where PROTOCOL.md (section 8) lets them differ,
-the replies are normalised first (the ``V`` line's model and firmware).
+(:class:`kit.rig.emulator.Board`), the firmware's own rig core built for this
+PC (``host_test rig``, from ``hardware/firmware/sonar_rig``) and the unmodified
+firmware (``.elf``) on a simulated ATmega328P (simavr, ``hardware/sim/``),
+talked to over its serial port.  Each test sends a script of lines to a fresh
+rig (a reset) and checks the replies, so they must answer every line
+identically; where PROTOCOL.md (section 8) lets them differ, the replies are
+normalised first (the ``V`` line's model and firmware).
 
 Adding a backend (the firmware in simavr, say) is one entry in ``BACKENDS``: a
 factory taking pytest's ``request`` (to skip when its tool is missing) and
@@ -22,6 +24,7 @@ import math
 import re
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -48,13 +51,15 @@ def _raw(line) -> tuple[bytes, bool]:
 
 def _bodies(data: bytes) -> list[str]:
     """The reply bodies, the ``V`` line's model and firmware blanked (section 8)."""
-    out = []
-    for item in pr.LineReader().feed(data):
-        assert isinstance(item, str), f"a damaged reply: {item}"
-        if item.startswith("V,"):
-            item = re.sub(r"^V,[^,]*,(\d+),.*$", r"V,*,\1,*", item)
-        out.append(item)
-    return out
+    return [_normal(item) for item in pr.LineReader().feed(data)]
+
+
+def _normal(item) -> str:
+    """One reply body, the ``V`` line's model and firmware blanked (section 8)."""
+    assert isinstance(item, str), f"a damaged reply: {item}"
+    if item.startswith("V,"):
+        item = re.sub(r"^V,[^,]*,(\d+),.*$", r"V,*,\1,*", item)
+    return item
 
 
 class _Fixed:
@@ -138,9 +143,138 @@ def host_build(tmp_path_factory):
     return exe
 
 
+class SimavrBackend:
+    """The firmware's ``.elf`` on simavr, over its serial port, as a host sees a board.
+
+    One harness per firmware build serves every session of a module: opening
+    its port resets the simulated Uno (a fresh firmware, which says ``V``), as
+    a board's DTR does.  The sensor answers every ping from a fixed range
+    (``counts``), whatever the rig's pose.  ``switches`` runs the same sources
+    built with ``HAVE_HOME_SWITCHES=1`` (the harness closes each axis' switch
+    while its rotor stands at its start), ``base`` with ``HAVE_BASE=1``.
+
+    A real port says nothing about "idle", so before each line that waits,
+    and at the end, the backend sends a probe until it is not refused as busy:
+    ``M,seq,99999,99999`` (``seq`` in :data:`PROBES`, a new one each time), a
+    move outside the travel, refused whatever the state (busy 4, not homed 5,
+    outside the travel 3) and so, by rule 2.2, changing nothing.  Its replies
+    are left out of the session's.
+    """
+
+    PROBES = range(60000, 61000)  # numbers no script uses
+
+    def __init__(self, programs, elfs):
+        self.programs = programs
+        self.elfs = elfs  # (base, switches) -> the firmware built so
+        self.rigs: dict = {}
+
+    def _rig(self, base: bool, switches: bool):
+        key = (base, switches)
+        if key not in self.rigs:
+            from kit import scenario as ks
+            from kit.rig.simavr import SimavrRig
+
+            tiny = ks.load(ROOT / "scenarios" / "tiny_room.yaml")
+            rig = SimavrRig(tiny, programs=self.programs, elf=self.elfs[key])
+            self.rigs[key] = rig
+            # The first connection may meet the V of the harness's boot as well as
+            # its reset's: read up to the probe's reply, so that every later
+            # connection meets a quiet board and hears exactly one V.
+            self._talk(rig, [], first=True)
+        return self.rigs[key]
+
+    def stop(self):
+        for rig in self.rigs.values():
+            rig.stop()
+        self.rigs.clear()
+
+    def session(self, script, *, base=False, switches=True, counts=152):
+        r = None if counts is None else SENSOR.range_of(counts + 0.5)
+        rig = self._rig(base, switches)
+        rig.world, rig.sensor = _Fixed(r), SENSOR
+        return [_normal(item) for item in self._talk(rig, script)]
+
+    def _talk(self, rig, script, first=False) -> list:
+        import serial
+
+        ser = serial.serial_for_url(rig.port, baudrate=115200, timeout=0.01)
+        reader, got = pr.LineReader(), []
+
+        def read_until(done, seconds=60.0):
+            deadline = time.monotonic() + seconds
+            while not done():
+                assert time.monotonic() < deadline, f"{rig.summary}: no reply: {got}"
+                assert rig.proc.poll() is None, f"the harness ended: {rig.summary}"
+                got.extend(reader.feed(ser.read(256)))
+
+        probes = iter(self.PROBES)
+
+        def idle():
+            while True:  # until a probe is answered, and not with busy
+                seq = next(probes)
+                ser.write(_raw(f"M,{seq},99999,99999")[0])
+                mine = f"E,{seq},"
+                try:  # lost if it came just before the reset of a first connection
+                    read_until(
+                        lambda mine=mine: any(str(g).startswith(mine) for g in got),
+                        2.0 if first else 60.0,
+                    )
+                except AssertionError:
+                    if first:
+                        continue
+                    raise
+                if not any(g == mine + "4" for g in got):
+                    return
+                time.sleep(0.01)
+
+        try:
+            read_until(lambda: any(str(g).startswith("V,") for g in got), 20.0)
+            for line in script:
+                raw, now = _raw(line)
+                if not now:
+                    idle()
+                ser.write(raw)
+            idle()
+        finally:
+            ser.close()
+        return [g for g in got if not self._probed(g)]
+
+    def _probed(self, item) -> bool:
+        """Whether ``item`` answers a probe."""
+        m = re.match(r"^E,(\d+),\d$", item) if isinstance(item, str) else None
+        return m is not None and int(m.group(1)) in self.PROBES
+
+
+@pytest.fixture(scope="module")
+def simavr_backend(simavr_build):
+    """The firmware on simavr: the builds it needs, made once per test run."""
+    harness, with_base, as_configured = simavr_build
+    out = Path(harness).parent
+    elfs = {(True, False): with_base, (False, False): as_configured}
+    jobs = {}
+    for base in (False, True):
+        build = out / f"switches{'-base' if base else ''}"
+        elf = build / "sonar_rig.elf"
+        elfs[(base, True)] = elf
+        if not elf.exists():
+            options = "-DHAVE_HOME_SWITCHES=1" + (" -DHAVE_BASE=1" if base else "")
+            cmd = ["make", "-s", "-C", str(FIRMWARE), f"BUILD={build}"]
+            cmd += [f"CORE_A={out}/core.a", f"OPTIONS={options}", str(elf)]
+            jobs[elf] = subprocess.Popen(
+                cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+            )
+    for elf, job in jobs.items():
+        log = job.communicate()[0]
+        assert job.returncode == 0, f"building {elf} failed: {log.decode()[-800:]}"
+    backend = SimavrBackend(simavr_build, elfs)
+    yield backend
+    backend.stop()
+
+
 BACKENDS = {
     "emulator": lambda request: EmulatorBackend(),
     "firmware": lambda request: HostBuildBackend(request.getfixturevalue("host_build")),
+    "simavr": lambda request: request.getfixturevalue("simavr_backend"),
 }
 
 
