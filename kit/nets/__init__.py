@@ -11,7 +11,7 @@ them in plain NumPy on :mod:`kit.equations`:
   ``decision_function``, ``score``, ``get_params``, ``set_params``) and
   weight-elimination pruning (:meth:`Backprop.prune`, the paper's ref. [18]);
   its arithmetic on plain arrays (:func:`sigmoid`, :func:`weight_elimination`,
-  one step, the fast training loop) is :mod:`kit.nets.learning`;
+  one step, the fast training loop) is :mod:`kit.nets.training`;
 * :class:`NN1` (12 arc cells in, obstructed ahead / left / right out) and its
   training set :func:`table1`, with :func:`choose_direction`
   (:mod:`kit.nets.nn1`);
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from kit.equations import classify  # kit.nets.classify: an old alias, kept
 from kit.nets.backprop import Backprop, load
-from kit.nets.learning import sigmoid, weight_elimination
 from kit.nets.nn1 import (
     DIRECTIONS,
     NN1,
@@ -51,6 +50,7 @@ from kit.nets.nn2 import (
     nn2_training_set,
     train_nn2,
 )
+from kit.nets.training import sigmoid, weight_elimination
 from kit.nets.weights import TrainingReport
 
 __all__ = [

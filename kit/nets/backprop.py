@@ -3,7 +3,7 @@
 The object holds the hyper-parameters and the learned state and checks what
 it is given; the arithmetic (the logistic units, one learning step, the fast
 training loop, the packed predictions, pruning) is in
-:mod:`kit.nets.learning`, the file format in :mod:`kit.nets.weights`.
+:mod:`kit.nets.training`, the file format in :mod:`kit.nets.weights`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,16 @@ import numpy.typing as npt
 
 from kit import equations as eq
 from kit.errors import KitError
-from kit.nets.learning import (
+from kit.learning import LAMBDA, K
+from kit.nets.params import (
+    MAX_EPOCHS,
+    N_HIDDEN,
+    Estimator,
+    check_hyperparameters,
+    desired_outputs,
+    float_array,
+)
+from kit.nets.training import (
     Bools,
     Floats,
     Packed,
@@ -29,16 +38,6 @@ from kit.nets.learning import (
     prune_weights,
     run_epochs,
     tanh_outputs,
-)
-from kit.nets.params import (
-    LAMBDA,
-    MAX_EPOCHS,
-    N_HIDDEN,
-    Estimator,
-    K,
-    check_hyperparameters,
-    desired_outputs,
-    float_array,
 )
 from kit.nets.weights import Saved
 
@@ -306,7 +305,7 @@ class Backprop(Estimator):
         Steps 1-2 of sec. 5-1 with :func:`kit.equations.error_energy`,
         :func:`kit.equations.momentum_step` (eq. (10)) and
         :func:`kit.equations.apply_step` (eq. (11))
-        (:func:`kit.nets.learning.plain_step`).  It is the step the fast loop
+        (:func:`kit.nets.training.plain_step`).  It is the step the fast loop
         of :meth:`fit` does; it is here to be read and tested.
 
         Parameters
@@ -339,7 +338,7 @@ class Backprop(Estimator):
     # -- prediction ---------------------------------------------------------------
 
     def _packed(self) -> Packed:
-        """:func:`kit.nets.learning.pack` of the weights, cached.
+        """:func:`kit.nets.training.pack` of the weights, cached.
 
         Cached for the current weight arrays: :meth:`fit` (which changes them
         in place), :meth:`update` and :meth:`prune` renew it; assign new
@@ -407,7 +406,7 @@ class Backprop(Estimator):
         neurone with no input weight left puts out the constant
         phi(bias): it is removed and its contribution added to the output
         biases, so the outputs do not change.  A hidden neurone with no output
-        weight left is removed (:func:`kit.nets.learning.prune_weights`).  The
+        weight left is removed (:func:`kit.nets.training.prune_weights`).  The
         paper prunes NN1 from 12 hidden neurones this way after training with
         the complexity penalty of ref. [18] (Achour et al., sec. 5-1).
         Retrain afterwards with ``warm_start=True``.

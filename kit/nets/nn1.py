@@ -16,8 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from kit.nets.backprop import Backprop, register
-from kit.nets.learning import Bools, Floats, Seed, generator
 from kit.nets.params import MAX_EPOCHS, N_HIDDEN, float_array, with_overrides
+from kit.nets.training import Bools, Floats, Seed, generator
 from kit.nets.weights import TrainingReport, shipped
 
 #: NN1's outputs, in the order of Table 1.

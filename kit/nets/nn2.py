@@ -17,8 +17,8 @@ import numpy.typing as npt
 
 from kit import equations as eq
 from kit.nets.backprop import Backprop, register
-from kit.nets.learning import Floats, Seed, generator
 from kit.nets.params import Hyperparameters, float_array, with_overrides
+from kit.nets.training import Floats, Seed, generator
 from kit.nets.weights import TrainingReport, shipped
 
 #: NN2's classes, those of :func:`kit.equations.classify` except 0 (unknown).

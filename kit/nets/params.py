@@ -1,7 +1,7 @@
 """What :class:`kit.nets.Backprop` is given: its hyper-parameters and data.
 
-The defaults shared by NN1 and NN2 (the paper's K and lambda, NN1's hidden
-layer before pruning), the keyword parameters as a typed dict, the
+The defaults shared by NN1 and NN2 (NN1's hidden layer before pruning, the
+epochs; the paper's K and lambda are :mod:`kit.learning`'s), the keyword parameters as a typed dict, the
 scikit-learn contract on them (:class:`Estimator`), and the checks
 of the hyper-parameters, the patterns X and the desired outputs y, each
 raising ValueError with what was expected.
@@ -16,12 +16,8 @@ from typing import Any, Self, TypedDict
 import numpy as np
 import numpy.typing as npt
 
-from kit.nets.learning import Floats, Seed, generator
+from kit.nets.training import Floats, Seed, generator
 
-#: K of the learning rate eta = K/I (Achour et al., sec. 5-1: 2).
-K = 2.0
-#: The momentum constant lambda of eq. (10) (the paper: 0.8, for NN1 and NN2).
-LAMBDA = 0.8
 #: Hidden neurones of the paper's NN1 before pruning (sec. 5-1), the default.
 N_HIDDEN = 12
 #: Epochs after which training stops in any case, by default.

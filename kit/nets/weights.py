@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kit.errors import KitError
-from kit.nets.learning import Bools, Floats
+from kit.nets.training import Bools, Floats
 
 T = TypeVar("T")
 
