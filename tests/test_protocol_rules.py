@@ -175,7 +175,9 @@ class SimavrBackend:
             from kit.rig.simavr import SimavrRig
 
             tiny = ks.load(ROOT / "scenarios" / "tiny_room.yaml")
-            rig = SimavrRig(tiny, programs=self.programs, elf=self.elfs[key])
+            rig = SimavrRig(
+                tiny, programs=self.programs, elf=self.elfs[key], switches=switches
+            )
             self.rigs[key] = rig
             # The first connection may meet the V of the harness's boot as well as
             # its reset's: read up to the probe's reply, so that every later

@@ -15,8 +15,10 @@
 //     pins (base.h), which follows the firmware's drive and turn commands;
 //   - a home switch per axis on its pin (to GND, the firmware's INPUT_PULLUP):
 //     a tab closes it while the rotor stands where it started, modulo a turn
-//     (pan pointing right, tilt level), for a build with HAVE_HOME_SWITCHES 1;
-//     a build without switches never reads them;
+//     (pan pointing right, tilt level), for a build with HAVE_HOME_SWITCHES 1,
+//     with --switches only (a build without switches never reads them, and
+//     following the rotors for them costs the simulation about five times its
+//     time);
 //   - the Uno's reset when the host opens the port (DTR): the firmware starts
 //     afresh and says V, the base and the rotors stay where they are.
 //
@@ -125,6 +127,7 @@ static void trace(const char *fmt, ...) {
 }
 
 static const uint8_t home_pins[2] = {PIN_PAN_HOME, PIN_TILT_HOME};
+static int switches = 0;  // --switches: the home switches are fitted
 
 // A home switch is closed while its rotor stands where it started, modulo a
 // turn: closed pulls the pin low, open leaves it to the pull-up.  The levels
@@ -167,8 +170,9 @@ static void coils_changed(void) {
     for (int i = 0; i < 4; ++i) pattern |= level(pins[a][i]) << i;
     if (stepper_coils(&rig.axis[a], pattern, now_us())) {
       trace("%s coils %X", rig.axis[a].name, pattern);
-      avr_cycle_timer_register_usec(rig.avr, STEPPER_REACH_US + 1, rotor_arrived,
-                                    (void *)(intptr_t)a);
+      if (switches)
+        avr_cycle_timer_register_usec(rig.avr, STEPPER_REACH_US + 1, rotor_arrived,
+                                      (void *)(intptr_t)a);
     }
   }
 }
@@ -299,7 +303,7 @@ static void reset_board(uart_pty_t *pty) {
   rig.sonar.busy = 0;
   avr_raise_irq(rig.sonar.echo, 0);
   hcsr04_trig(&rig.sonar, 0);
-  for (int a = 0; a < 2; ++a) {  // the reset let go of the pins: tell them again
+  for (int a = 0; switches && a < 2; ++a) {  // the reset let go of the pins
     rig.home[a] = -1;
     switch_changed(a);
   }
@@ -325,7 +329,7 @@ static void on_signal(int sig) {
 
 static void usage(void) {
   fprintf(stderr, "usage: sonar_sim FIRMWARE.elf [--pose X Y HEADING] [--trace FILE] "
-                  "[--for SECONDS]\n");
+                  "[--for SECONDS] [--switches]\n");
   exit(2);
 }
 
@@ -347,6 +351,8 @@ int main(int argc, char **argv) {
       for (int k = 0; k < 3; ++k) pose[k] = number(argv[++i], "--pose");
     } else if (!strcmp(argv[i], "--for") && i + 1 < argc) {
       seconds = number(argv[++i], "--for");
+    } else if (!strcmp(argv[i], "--switches")) {
+      switches = 1;
     } else if (!strcmp(argv[i], "--trace") && i + 1 < argc) {
       trace_path = argv[++i];
     } else if (argv[i][0] == '-' || elf) {
@@ -431,7 +437,7 @@ int main(int argc, char **argv) {
   hcsr04_init(&rig.sonar, avr,
               avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(pin_port(PIN_ECHO)), pin_bit(PIN_ECHO)),
               ask_kit, NULL);
-  for (int a = 0; a < 2; ++a) {
+  for (int a = 0; switches && a < 2; ++a) {
     rig.home_pin[a] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(pin_port(home_pins[a])),
                                     pin_bit(home_pins[a]));
     rig.home[a] = -1;

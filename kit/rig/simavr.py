@@ -166,6 +166,9 @@ class SimavrRig:
         Run this firmware instead.
     programs : tuple, optional
         What :func:`build` returned (then nothing is built).
+    switches : bool
+        Fit the home switches (the harness's ``--switches``), for a firmware
+        built with ``HAVE_HOME_SWITCHES=1``; off, as ``config.h`` builds it.
     """
 
     def __init__(
@@ -178,6 +181,7 @@ class SimavrRig:
         trace: PathLike | None = None,
         elf: PathLike | None = None,
         programs: tuple[Path, Path, Path] | None = None,
+        switches: bool = False,
     ) -> None:
         harness, with_base, as_configured = programs or build(build_dir)
         firmware = (
@@ -197,6 +201,8 @@ class SimavrRig:
         cmd = [str(harness), str(firmware), "--pose", *(f"{v:.9f}" for v in pose)]
         if trace is not None:
             cmd += ["--trace", str(trace)]
+        if switches:
+            cmd.append("--switches")
         self.proc = subprocess.Popen(
             cmd,
             stdin=subprocess.PIPE,
