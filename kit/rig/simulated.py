@@ -15,8 +15,9 @@ This module models that rig as SimPy processes, each a plain generator on a
   (``sensor.burst``) and the echo, which arrives one time of flight after the
   emission; the counter's N is computed (eqs. 1-3), not counted one event per
   pulse;
-- the *pan stepper* M2 and the *tilt stepper* M1 (:class:`Stepper`), one event
-  per step of ``robot.pan_step`` rad at ``robot.pan_rate`` steps/s;
+- the *pan stepper* M2 and the *tilt stepper* M1 (:class:`Stepper`), steps of
+  ``robot.pan_step`` rad at ``robot.pan_rate`` steps/s, each logged at its
+  time (two events per turn: the steps are computed, not one event each);
 - the *robot base* (:meth:`SimRig.move`, :meth:`SimRig.turn`): one move of
   ``robot.step`` at ``robot.speed``, 90 deg turns in ``robot.turn_time``.
 
@@ -47,11 +48,11 @@ __all__ = ["Stepper", "SimRig", "US"]
 
 
 class Stepper:
-    """A stepper motor (M1 or M2): one step of ``step`` rad per event at ``rate``.
+    """A stepper motor (M1 or M2): steps of ``step`` rad at ``rate`` steps/s.
 
     Its position is kept as an integer number of steps from angle 0, so a long
     run never drifts.  :meth:`run` is the motor's process: a plain generator
-    that yields one timeout of ``1 / rate`` s per step and logs each step.
+    that waits ``1 / rate`` s per step and logs each step at its time.
 
     Parameters
     ----------
@@ -87,23 +88,30 @@ class Stepper:
         return int(round(angle / self.step)) - self.index
 
     def run(self, angle: float) -> Generator[simpy.Event, object, int]:
-        """Process: step to the step nearest ``angle``; returns the steps made."""
+        """Process: step to the step nearest ``angle``; returns the steps made.
+
+        The steps follow one another every ``dt`` ticks and nothing else can
+        act on the motor meanwhile, so the process waits once for all but the
+        last step and once for the last: the last step ends at the same tick,
+        scheduled at the same tick, as with one timeout per step, so SimPy
+        orders it against the ping clock in the same way (whenever ``dt``
+        differs from the clock's period; the log is then the same row for
+        row).  Each step is logged at its own time.
+        """
         n = self.steps_to(angle)
+        if n == 0:
+            return 0
         d = 1 if n > 0 else -1
-        timeout = self.env.timeout
         dt = self.dt
-        rows = self.log.rows
-        kind = self.kind
-        step = self.step
-        nan = math.nan
-        t = self.env.now
-        i = self.index
-        for _ in range(abs(n)):
-            yield timeout(dt)
-            t += dt  # == env.now: integer ticks, one timeout of dt per step
-            i += d
-            self.index = i
-            rows.append((t, kind, i * step, nan))
+        t0 = self.env.now
+        if abs(n) > 1:
+            yield self.env.timeout(dt * (abs(n) - 1))
+        yield self.env.timeout(dt)
+        i0, step, kind, nan = self.index, self.step, self.kind, math.nan
+        self.log.rows.extend(
+            (t0 + k * dt, kind, (i0 + k * d) * step, nan) for k in range(1, abs(n) + 1)
+        )
+        self.index = i0 + n
         return abs(n)
 
 
