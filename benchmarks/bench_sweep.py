@@ -114,12 +114,14 @@ def run_cpu(repeats: int = 5) -> float:
     from kit import nets, sim
     from kit import scenario as ks
 
-    sc = ks.load(CLUTTERED)
     nets.load_nn1()
     nets.load_nn2()
-    sim.run(sc)  # warm-up
+    sim.run(ks.load(CLUTTERED))  # warm-up
     best = float("inf")
     for _ in range(repeats):
+        # A scenario read anew for each run, as a sweep's runs are: the world
+        # keeps the ray ranges of the poses it has read.
+        sc = ks.load(CLUTTERED)
         t0 = time.process_time()
         sim.run(sc)
         best = min(best, time.process_time() - t0)

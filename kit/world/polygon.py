@@ -30,6 +30,10 @@ _ROOM_MATERIAL: str = si_default("room.material")
 _ROOM_HEIGHT: float = si_default("room.height")
 
 
+#: Poses whose ray ranges :meth:`PolygonWorld.echo` keeps (a few MB at most).
+_RANGES_KEPT = 8192
+
+
 class PolygonWorld:
     """A polygonal room with polygonal obstacles, each of a material and height.
 
@@ -194,15 +198,16 @@ class PolygonWorld:
             if self._heights_of[k + 1] < sensor.height
         ]
         self._casters: dict[tuple[int, ...], Caster] = {}  # by thread, rays (, size)
-        # The last pose's ray ranges, by thread: ((x, y, bearing, tilt), r).
-        self._last: dict[int, tuple[tuple[float, float, float, float], FloatArray]] = {}
+        # The ray ranges of the poses read so far, (x, y, bearing, tilt) -> r
+        # (read-only arrays), at most _RANGES_KEPT of them.
+        self._ranges_of: dict[tuple[float, float, float, float], FloatArray] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         # Casters are rebuilt on first use: copies and pickles need not carry
         # their work arrays.
         state = self.__dict__.copy()
         state["_casters"] = {}
-        state["_last"] = {}
+        state["_ranges_of"] = {}
         return state
 
     # --- the World protocol --------------------------------------------------
@@ -348,15 +353,16 @@ class PolygonWorld:
         sensor = self.sensor
         if rng is not None and sensor.misread > 0 and rng.random() < sensor.misread:
             return self._reading(rng.uniform(sensor.range_min, sensor.range_max))
-        # A cone is read several times from one pose (sensor.pings): the rays'
-        # ranges depend on the pose alone, so the last pose's are kept.
+        # A cone is read several times from one pose (sensor.pings), and a
+        # run comes back to the poses of earlier scans: the rays' ranges
+        # depend on the pose alone, so they are kept by pose.
         pose = (x, y, bearing, tilt)
-        last = self._last.get(get_ident())
-        if last is not None and last[0] == pose:
-            r = last[1]
-        else:
+        r = self._ranges_of.get(pose)
+        if r is None:
             r = self._ranges(x, y, bearing, tilt)
-            self._last[get_ident()] = (pose, r)
+            if len(self._ranges_of) >= _RANGES_KEPT:
+                self._ranges_of.clear()
+            self._ranges_of[pose] = r
         if self._directivity is not None:
             d = self._directivity
             keep = d >= 0.5 if rng is None else rng.random(d.shape) < d
