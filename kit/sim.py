@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 import simpy
 import simpy.rt
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from kit.controller import (
     NN1_ORDER,
@@ -459,10 +459,17 @@ def nn1_metrics(scenario: Scenario, decisions: Sequence[Decision]) -> dict[str, 
     sensor, robot = scenario.sensor, scenario.robot
     safety, fov, rays = float(robot.safety), float(sensor.fov), int(sensor.rays)
     seg = np.asarray(scenario.world.segments(), dtype=float) if decisions else None
-    truth = [
-        km.obstructed(scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg)
-        for d in decisions
-    ]
+    # A run decides again at the poses of its earlier scans: the truth of a
+    # pose is the world's, computed once.
+    truth_of: dict[tuple[float, float, tuple[float, ...]], NDArray[np.bool_]] = {}
+    truth = []
+    for d in decisions:
+        key = (d.x, d.y, tuple(d.bearings))
+        if key not in truth_of:
+            truth_of[key] = km.obstructed(
+                scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg
+            )
+        truth.append(truth_of[key])
     out = km.nn1_scores(
         [d.inputs for d in decisions],
         [d.nn1 for d in decisions],
