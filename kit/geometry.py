@@ -29,6 +29,7 @@ class Walls:
         self.ab = segs[:, 1, :] - self.a
         self.ll = np.einsum("ij,ij->i", self.ab, self.ab)
         self.ends = np.concatenate([segs[:, 0, :], segs[:, 1, :]])
+        self.lo, self.hi = segs.min(axis=1), segs.max(axis=1)  # bounding boxes
 
     def clear(self, p0: ArrayLike, p1: ArrayLike, clearance: float) -> bool:
         """True when the path p0 -> p1 stays ``clearance`` m from every surface.
@@ -48,6 +49,15 @@ class Walls:
             return _clear_loop(*surfaces, p0, p1, clearance)
         p = np.asarray(p0, dtype=float)
         q = np.asarray(p1, dtype=float)
+        # A surface whose bounding box stays farther than the clearance from
+        # the path's can neither cross the path nor come near it: most moves
+        # of a run have no other, and are clear.
+        reach = clearance + _SLACK
+        near = (self.hi >= np.minimum(p, q) - reach) & (
+            self.lo <= np.maximum(p, q) + reach
+        )
+        if not near.all(axis=1).any():
+            return True
         a, ab, ll = self.a, self.ab, self.ll
         r = q - p
         # Crossing: p + t r = a + u ab with t, u in [0, 1].
@@ -78,6 +88,9 @@ class Walls:
 
 #: Up to this many surfaces :meth:`Walls.clear` runs in plain Python.
 _SMALL = 24
+#: How far (m) beyond the clearance a surface's box counts as near the path's,
+#: far more than the rounding of the tests it skips.
+_SLACK = 1e-6
 
 
 def _clear_loop(

@@ -49,3 +49,15 @@ def test_the_loop_and_the_vectorised_test_agree_on_the_shipped_rooms(monkeypatch
             loop = walls.clear(p, q, 0.3)
             monkeypatch.setattr(geometry, "_SMALL", 0)
             assert walls.clear(p, q, 0.3) == loop
+
+
+def test_the_box_of_the_path_skips_only_the_surfaces_beyond_the_clearance():
+    # 30 surfaces far away (the NumPy test), and one wall at x = 1.
+    far = [[[10.0 + i, 10.0], [10.0 + i, 11.0]] for i in range(30)]
+    walls = Walls(np.array([[[1.0, -1.0], [1.0, 1.0]], *far]))
+    assert walls.n > geometry._SMALL
+    assert walls.clear((0.0, 0.0), (0.899, 0.0), 0.1)
+    assert not walls.clear((0.0, 0.0), (0.901, 0.0), 0.1)
+    # Along the wall's end: its box is within the clearance of the path's.
+    assert not walls.clear((1.05, 1.05), (1.05, 1.5), 0.1)
+    assert walls.clear((1.15, 1.05), (1.15, 1.5), 0.1)
