@@ -9,6 +9,7 @@ favours.  It uses only the :class:`kit.rig.Rig` protocol, so the simulated rig
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
@@ -370,9 +371,8 @@ def _ping_inputs(
     rs = [r] if pings is None else list(pings)
     if not rs:
         raise ValueError("pings must hold at least one range (or None)")
-    omega, eps = grid.omega, grid.eps
-    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
-    po_theta = np.asarray(eq.po_theta(theta, omega), dtype=float)  # eq. (9)
+    eps = grid.eps
+    po_theta = _arc_profile(grid.omega, n)  # eq. (9)
     out = np.zeros(n)
     for q in rs:
         if q is None or not q <= safety:
@@ -382,6 +382,17 @@ def _ping_inputs(
         d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
         out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
     return out / len(rs)
+
+
+@functools.lru_cache(maxsize=64)
+def _arc_profile(omega: float, n: int) -> NDArray[np.float64]:
+    """Eq. (9) at the middles of the ``n`` sectors of an arc, as
+    :meth:`kit.grid.OccupancyGrid.arc_cells` cuts it (read-only: the same for
+    every reading of a grid, so computed once)."""
+    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
+    profile = np.asarray(eq.po_theta(theta, omega), dtype=float)
+    profile.flags.writeable = False
+    return profile
 
 
 def controller(
