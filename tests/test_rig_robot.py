@@ -7,6 +7,7 @@ import math
 import pytest
 import simpy
 
+from kit.rig import events as ev
 from kit.rig import robot_of
 from kit.rig.serial import SerialRig
 from kit.rig.simulated import SimRig
@@ -50,3 +51,37 @@ def test_no_robot_is_the_tables_robot() -> None:
         default.pan_step,
     )
     assert robot_of(default, "x") is default
+
+
+class _Wall:
+    """A world with one echo at 1 m and no surfaces."""
+
+    def echo(self, *args: object, **kwargs: object) -> float:
+        return 1.0
+
+
+def test_pings_start_on_the_clock_s_ticks_after_idle_spells() -> None:
+    env = simpy.Environment()
+    rig = SimRig(env, _Wall())  # type: ignore[arg-type]  # echo is all it reads
+    period = rig._period
+    starts: list[int] = []
+    panned: list[int] = []
+
+    def proc():  # type: ignore[no-untyped-def]
+        yield env.timeout(3 * period + period // 2)  # ticks nobody waits for
+        starts.append((yield from rig.ping()).t)
+        yield env.timeout(10 * period - env.now)  # called on a tick: that tick
+        starts.append((yield from rig.ping()).t)
+        starts.append((yield from rig.ping()).t)  # the next one
+        panned.append((yield from rig.pan_to(math.pi)))
+        panned.append(int(env.now))
+        starts.append((yield from rig.ping()).t)  # the tick after the steps
+
+    env.run(env.process(proc()))
+    steps, end = panned
+    assert starts == [4 * period, 10 * period, 11 * period, -(-end // period) * period]
+    rows = [row for row in rig.log.rows if row[1] == ev.PAN_STEP]
+    assert len(rows) == steps > 1 and rows[-1][0] == end
+    assert [row[0] for row in rows] == [
+        end - (steps - k) * rig.pan.dt for k in range(1, steps + 1)
+    ]

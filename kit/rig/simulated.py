@@ -191,13 +191,19 @@ class SimRig:
     # --- processes -----------------------------------------------------------
 
     def _clock(self) -> Generator[simpy.Event, object, None]:
-        """Process: the ping clock, one tick per emission-reception period."""
+        """Process: the ping clock, one tick per emission-reception period.
+
+        A tick nobody waits for (the robot is moving, turning or panning) is
+        not triggered: the same untriggered event stands for the next tick,
+        and the order of every other event is the same.
+        """
         env = self.env
         period = self._period
         while True:
             yield env.timeout(period)
-            tick, self._tick = self._tick, env.event()
-            tick.succeed(env.now)
+            if self._tick.callbacks:
+                tick, self._tick = self._tick, env.event()
+                tick.succeed(env.now)
 
     def counter(self, r: float) -> tuple[int, float, float]:
         """The counter for a true range ``r`` m: ``(N, d, TOF)``.
