@@ -37,6 +37,7 @@ import simpy
 
 from kit import nets, sim
 from kit import scenario as ks
+from kit.grid import OccupancyGrid
 
 ROOT = Path(__file__).resolve().parents[1]
 CLUTTERED = ROOT / "scenarios" / "cluttered_room.yaml"
@@ -88,19 +89,28 @@ class Box:
 class NoGrid:
     """A grid that records nothing: the controller's map calls cost ~0."""
 
-    def __init__(self, rows, cols):
+    def __init__(self, rows, cols, omega, eps):
         self.v = np.zeros((rows, cols))
+        self.omega, self.eps = omega, eps  # what NN1's "pings" reading reads
 
     def integrate(self, x, y, bearing, r):
+        pass
+
+    def visit(self, x0, y0, x1, y1):
         pass
 
     def arc_cells(self, x, y, bearing, r, n=4):
         return np.zeros(n, dtype=int), np.zeros(n, dtype=int)
 
+    def g2w(self, cols, rows):
+        return np.zeros(len(cols)), np.zeros(len(rows))
+
 
 def process_model(sc) -> tuple[float, int, float]:
     """Events per CPU second of the process model alone (and its realtime factor)."""
     g = sc.grid
+    # The beam width and band NN1's reading takes from the run's grid.
+    real = OccupancyGrid(int(g.cols), int(g.rows), float(g.cell), **dict(sc.model))
     world = Box(g.cols * g.cell, g.rows * g.cell)
     plan = sim.plan_of(sc)
     env = simpy.Environment()
@@ -110,7 +120,7 @@ def process_model(sc) -> tuple[float, int, float]:
     proc = env.process(
         sim.controller(
             rig,
-            NoGrid(g.rows, g.cols),
+            NoGrid(g.rows, g.cols, real.omega, real.eps),
             nets.load_nn1(),
             nets.choose_direction,
             plan,
