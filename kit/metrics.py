@@ -52,6 +52,7 @@ __all__ = [
     "evaluate",
     "dilate",
     "obstructed",
+    "surfaces_near",
     "nn1_scores",
 ]
 
@@ -337,6 +338,7 @@ def obstructed(
     fov: float,
     rays: int = 25,
     segments: ArrayLike | None = None,
+    near: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.bool_]:
     """The truth of NN1's question: is a surface within ``safety`` in each cone?
 
@@ -359,6 +361,9 @@ def obstructed(
     rays : int
     segments : ndarray, shape (m, 2, 2), optional
         ``world.segments()``, when the caller has it already.
+    near : ndarray of bool, shape (m,), optional
+        :func:`surfaces_near` of ``(x, y)``, when the caller has it already
+        (computed for many positions at once).
 
     Returns
     -------
@@ -376,11 +381,8 @@ def obstructed(
     seg = world.segments() if segments is None else segments
     seg = np.asarray(seg, dtype=float).reshape(-1, 2, 2)
     # Only surfaces within the safety distance of (x, y) can obstruct.
-    p = np.array([x, y], dtype=float)
-    d = seg[:, 1] - seg[:, 0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.clip(((p - seg[:, 0]) * d).sum(axis=1) / (d * d).sum(axis=1), 0, 1)
-    near = np.hypot(*(seg[:, 0] + np.nan_to_num(s)[:, None] * d - p).T) <= safety
+    if near is None:
+        near = surfaces_near(seg, [x, y], safety)[0]
     b = np.asarray(bearings, dtype=float).ravel()
     if not near.any():
         return np.zeros(len(b), dtype=bool)
@@ -390,6 +392,39 @@ def obstructed(
     angles = (b[:, None] + offsets).ravel()
     t, _ = cast_rays(float(x), float(y), angles, seg[:, 0], seg[:, 1])
     return t.reshape(len(b), -1).min(axis=1) <= safety
+
+
+def surfaces_near(
+    segments: ArrayLike, points: ArrayLike, distance: float
+) -> NDArray[np.bool_]:
+    """Which segments come within ``distance`` (m) of each point.
+
+    Parameters
+    ----------
+    segments : array, shape (m, 2, 2), m
+    points : array, shape (n, 2) or (2,), m
+    distance : float, m
+
+    Returns
+    -------
+    near : ndarray of bool, shape (n, m)
+        ``near[i, j]``: the point of segment j nearest point i lies within
+        ``distance`` of it.  Element by element the same arithmetic for one
+        point or many.
+
+    Examples
+    --------
+    >>> surfaces_near([[[0, 0], [2, 0]], [[0, 3], [2, 3]]], [[1, 0.5]], 1.0).tolist()
+    [[True, False]]
+    """
+    seg = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+    p = np.asarray(points, dtype=float).reshape(-1, 1, 2)
+    a = seg[:, 0]
+    d = seg[:, 1] - a
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.clip(((p - a) * d).sum(axis=-1) / (d * d).sum(axis=1), 0, 1)
+    gap = a + np.nan_to_num(s)[..., None] * d - p
+    return np.hypot(gap[..., 0], gap[..., 1]) <= distance
 
 
 def nn1_scores(

@@ -448,6 +448,10 @@ def result_of(
     )
 
 
+#: Positions whose nearby surfaces :func:`nn1_metrics` finds in one NumPy pass.
+_NEAR_BLOCK = 256
+
+
 def nn1_metrics(scenario: Scenario, decisions: Sequence[Decision]) -> dict[str, Any]:
     """:func:`kit.metrics.nn1_scores` of NN1's decisions against the world.
 
@@ -458,16 +462,27 @@ def nn1_metrics(scenario: Scenario, decisions: Sequence[Decision]) -> dict[str, 
 
     sensor, robot = scenario.sensor, scenario.robot
     safety, fov, rays = float(robot.safety), float(sensor.fov), int(sensor.rays)
-    seg = np.asarray(scenario.world.segments(), dtype=float) if decisions else None
-    # A run decides again at the poses of its earlier scans: the truth of a
+    seg: NDArray[np.float64] = (
+        np.asarray(scenario.world.segments(), dtype=float)
+        if decisions
+        else np.empty((0, 2, 2))
+    )
+    # The surfaces within the safety distance of every position at once; a
+    # run decides again at the poses of its earlier scans: the truth of a
     # pose is the world's, computed once.
+    points = [(d.x, d.y) for d in decisions]
+    near = [
+        row
+        for i in range(0, len(points), _NEAR_BLOCK)
+        for row in km.surfaces_near(seg, points[i : i + _NEAR_BLOCK], safety)
+    ]
     truth_of: dict[tuple[float, float, tuple[float, ...]], NDArray[np.bool_]] = {}
     truth = []
-    for d in decisions:
+    for d, near_d in zip(decisions, near, strict=True):
         key = (d.x, d.y, tuple(d.bearings))
         if key not in truth_of:
             truth_of[key] = km.obstructed(
-                scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg
+                scenario.world, d.x, d.y, d.bearings, safety, fov, rays, seg, near_d
             )
         truth.append(truth_of[key])
     out = km.nn1_scores(
