@@ -26,6 +26,7 @@ from kit.learning import (  # back-propagation, sec. 5-1: importable from here t
     momentum_step,
 )
 from kit.params import Real
+from kit.params import anywhere as _anywhere
 from kit.params import check as _check
 from kit.params import non_negative as _non_negative
 from kit.params import positive as _positive
@@ -125,7 +126,7 @@ def pe_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike, rmin: ArrayLike) ->
     r = _positive("r", r)
     eps = _positive("eps", eps)
     rmin = _non_negative("rmin", rmin)
-    if np.any(rmin >= r):
+    if _anywhere(rmin >= r):
         raise ValueError(f"rmin must be < r, got rmin={rmin}, r={r}")
     span = r - eps - rmin
     inside = (delta >= rmin) & (delta <= r - eps) & (span > 0)

@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "Real", "check", "positive", "non_negative", "result", "number", "count", "flag",
+    "Real", "check", "positive", "non_negative", "anywhere", "result", "number",
+    "count", "flag",
 ]  # fmt: skip
 
 #: What the equations return: a Python float for a scalar, else an array.
@@ -60,6 +61,17 @@ def positive(name: str, value: ArrayLike) -> Real:
 def non_negative(name: str, value: ArrayLike) -> Real:
     """``value`` checked >= 0 (:func:`check`)."""
     return check(name, value, lambda v: v >= 0, ">= 0")
+
+
+def anywhere(cond: bool | np.bool_ | NDArray[np.bool_]) -> bool:
+    """Whether a comparison of parameters holds anywhere: a comparison of
+    plain numbers is a bool already (``np.any`` would cost more than the
+    equation it guards).
+
+    >>> anywhere(2.0 >= 1.0), anywhere(np.array([1.0, 3.0]) >= 2.0)
+    (True, True)
+    """
+    return cond if isinstance(cond, bool) else bool(np.any(cond))
 
 
 def result(x: ArrayLike) -> Any:
