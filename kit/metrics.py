@@ -510,10 +510,14 @@ def path_cells(
     """
     out = np.zeros((int(rows), int(cols)), dtype=bool)
     tr = np.asarray(trajectory, dtype=float).reshape(-1, 5)
+    done: set[tuple[float, float, float, float]] = set()  # moves made again
     for i, (_, x, y, _, k) in enumerate(tr):
         c, r = int(math.floor(x / cell)), int(math.floor(y / cell))
         if 0 <= c < cols and 0 <= r < rows:
             out[r, c] = True
         if i + 1 < len(tr) and tr[i + 1, 4] == k:
-            out |= _crossed((x, y), tr[i + 1, 1:3], int(cols), int(rows), cell)
+            move = (x, y, tr[i + 1, 1], tr[i + 1, 2])
+            if move not in done:
+                done.add(move)
+                out |= _crossed((x, y), tr[i + 1, 1:3], int(cols), int(rows), cell)
     return out
