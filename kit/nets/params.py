@@ -1,10 +1,10 @@
 """What :class:`kit.nets.Backprop` is given: its hyper-parameters and data.
 
 The defaults shared by NN1 and NN2 (NN1's hidden layer before pruning, the
-epochs; the paper's K and lambda are :mod:`kit.learning`'s), the keyword parameters as a typed dict, the
-scikit-learn contract on them (:class:`Estimator`), and the checks
-of the hyper-parameters, the patterns X and the desired outputs y, each
-raising ValueError with what was expected.
+epochs; the paper's K and lambda are :mod:`kit.learning`'s), the keyword
+parameters as a typed dict, the scikit-learn contract on them
+(:class:`Estimator`), and the checks of the hyper-parameters, the patterns X
+and the desired outputs y, each raising ValueError with what was expected.
 """
 
 from __future__ import annotations
