@@ -238,9 +238,7 @@ def cone_inputs(
         raise ValueError(f"n must be an int >= 1, got {n!r}")
     if r is None or not r <= safety:
         return np.zeros(n)
-    omega = grid.omega
-    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
-    return np.asarray(eq.po_theta(theta, omega), dtype=float).reshape(n)
+    return _arc_profile(grid.omega, n).copy()
 
 
 def nn1_inputs(
