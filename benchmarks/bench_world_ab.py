@@ -30,6 +30,16 @@ import bench_world as bw  # noqa: E402
 import kit.world as new  # noqa: E402
 
 
+def _fresh(world):
+    """``world`` with no ray ranges kept from earlier pings: the echo timed is
+    the work of a pose read for the first time (a run reads about 3 in 4
+    poses once), not a look-up."""
+    kept = getattr(world, "_ranges_of", None)
+    if kept:
+        kept.clear()
+    return world
+
+
 def load_old(path: str):
     spec = importlib.util.spec_from_file_location("world_before", path)
     module = importlib.util.module_from_spec(spec)
@@ -81,10 +91,10 @@ def main(argv=None):
                         w.cast(x, y, a)[0] for x, y, a in fans
                     ],
                     "echo, level": lambda w=w, fans=fans: [
-                        w.echo(x, y, a[12]) for x, y, a in fans
+                        _fresh(w).echo(x, y, a[12]) for x, y, a in fans
                     ],
                     "echo, tilt -0.1": lambda w=w, fans=fans: [
-                        w.echo(x, y, a[12], -0.1) for x, y, a in fans
+                        _fresh(w).echo(x, y, a[12], -0.1) for x, y, a in fans
                     ],
                 }
                 for op, fn in jobs.items():
