@@ -42,6 +42,8 @@ from kit.ranging import (  # the counter, sec. 3-2: importable from here too
 )
 from kit.scenario.fields import si_default
 
+_Floats = NDArray[np.float64]  # the inner arithmetic's arrays (kit.grid's hot path)
+
 __all__ = [
     "CLASS_BOUNDS",
     "counter_period",
@@ -128,11 +130,16 @@ def pe_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike, rmin: ArrayLike) ->
     rmin = _non_negative("rmin", rmin)
     if _anywhere(rmin >= r):
         raise ValueError(f"rmin must be < r, got rmin={rmin}, r={r}")
+    return _result(_pe_delta(delta, r, eps, rmin))
+
+
+def _pe_delta(delta: _Floats, r: Real, eps: Real, rmin: Real) -> _Floats:
+    """Eq. (5)'s arithmetic on checked arguments (:func:`pe_delta`; kit.grid)."""
     span = r - eps - rmin
     inside = (delta >= rmin) & (delta <= r - eps) & (span > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         value = 1.0 - ((delta - rmin) / span) ** 2
-    return _result(np.where(inside, value, 0.0))
+    return np.where(inside, value, 0.0)
 
 
 def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
@@ -164,10 +171,13 @@ def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
     >>> pe_theta(np.radians(20), np.radians(30))
     0.0
     """
-    theta = np.asarray(theta, dtype=float)
-    omega = _omega(omega)
+    return _result(_pe_theta(np.asarray(theta, dtype=float), _omega(omega)))
+
+
+def _pe_theta(theta: _Floats, omega: Real) -> _Floats:
+    """Eq. (6)'s arithmetic on checked arguments (:func:`pe_theta`; kit.grid)."""
     value = 1.0 - (2.0 * theta / omega) ** 2
-    return _result(np.where(np.abs(theta) <= omega / 2, value, 0.0))
+    return np.where(np.abs(theta) <= omega / 2, value, 0.0)
 
 
 def p_empty(
@@ -236,10 +246,13 @@ def po_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike) -> Real:
     0.0
     """
     delta = np.asarray(delta, dtype=float)
-    r = _positive("r", r)
-    eps = _positive("eps", eps)
+    return _result(_po_delta(delta, _positive("r", r), _positive("eps", eps)))
+
+
+def _po_delta(delta: _Floats, r: Real, eps: Real) -> _Floats:
+    """Eq. (8)'s arithmetic on checked arguments (:func:`po_delta`; kit.grid)."""
     value = 1.0 - ((delta - r) / eps) ** 2
-    return _result(np.where(np.abs(delta - r) <= eps, value, 0.0))
+    return np.where(np.abs(delta - r) <= eps, value, 0.0)
 
 
 def po_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
@@ -331,7 +344,12 @@ def measurement_likelihood(pe: ArrayLike, po: ArrayLike, k: float = K) -> Real:
     k_ = _check("k", k, lambda v: (v > 0) & (v < 1), "in (0, 1)")
     pe = np.asarray(pe, dtype=float)
     po = np.asarray(po, dtype=float)
-    return _result(0.5 + 0.5 * k_ * (po - pe))
+    return _result(_likelihood(pe, po, k_))
+
+
+def _likelihood(pe: _Floats, po: _Floats, k: Real) -> _Floats:
+    """p(M|o)'s arithmetic on checked arguments (:func:`measurement_likelihood`)."""
+    return 0.5 + 0.5 * k * (po - pe)
 
 
 def bayes_update(p: ArrayLike, p_m_o: ArrayLike) -> Real:
@@ -364,8 +382,13 @@ def bayes_update(p: ArrayLike, p_m_o: ArrayLike) -> Real:
     """
     p = np.asarray(p, dtype=float)
     p_m_o = np.asarray(p_m_o, dtype=float)
+    return _result(_bayes(p, p_m_o))
+
+
+def _bayes(p: _Floats, p_m_o: _Floats) -> _Floats:
+    """Eq. (13)'s arithmetic on float arrays (:func:`bayes_update`; kit.grid)."""
     num = p_m_o * p
-    return _result(num / (num + (1.0 - p_m_o) * (1.0 - p)))
+    return num / (num + (1.0 - p_m_o) * (1.0 - p))
 
 
 def certainty(p: ArrayLike) -> Real:

@@ -74,7 +74,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -538,18 +538,18 @@ class OccupancyGrid(Cells):
         Eqs. (4) and (7) are the products of eqs. (5), (6) and (8), (9); the
         angular profiles (6) and (9) are the same function, computed once.
         """
-        # Arrays in, arrays out (cast: no call to np.asarray on this hot path).
-        p_theta = cast(Floats, eq.pe_theta(theta, self.omega))  # eqs. (6) and (9)
-        pe = cast(Floats, eq.pe_delta(delta, r_pe, self.eps, self.rmin)) * p_theta
-        po = cast(Floats, eq.po_delta(delta, r_pe, self.eps)) * p_theta  # eq. (7)
+        # The equations' arithmetic without their checks: __init__ checked
+        # omega, eps, rmin and k, and the readings' r_pe > rmin.
+        p_theta = eq._pe_theta(theta, self.omega)  # eqs. (6) and (9)
+        pe = eq._pe_delta(delta, r_pe, self.eps, self.rmin) * p_theta
+        po = eq._po_delta(delta, r_pe, self.eps) * p_theta  # eq. (7)
         if isinstance(echo, np.ndarray):
             po = np.where(echo, po, 0.0)
         elif not echo:
             po = np.zeros_like(po)
         informed = (pe + po) > 0  # both are >= 0
         pe = pe[informed] if self.k_e is None else pe[informed] * (self.k_e / self.k)
-        pmo = eq.measurement_likelihood(pe, po[informed], self.k)
-        return cast(Floats, pmo), informed
+        return eq._likelihood(pe, po[informed], self.k), informed
 
     def _update(self, idx: Ints, pmo: Floats) -> None:
         """Update the distinct cells ``idx`` (flat indices) by one measurement each."""
@@ -557,7 +557,7 @@ class OccupancyGrid(Cells):
         state = self.state.reshape(-1)
         before = state[idx]
         if self.update == "bayes":
-            p_new = eq.bayes_update(p[idx], pmo)  # eq. (13)
+            p_new = eq._bayes(p[idx], pmo)  # eq. (13)
             p[idx] = p_new
             # Without the hysteresis, every cell is compared as if unknown.
             held = before if self.hysteresis else eq.UNKNOWN
