@@ -491,8 +491,11 @@ def hysteresis(
     """
     if t_e > t_o:
         raise ValueError(f"t_e must be <= t_o, got t_e={t_e}, t_o={t_o}")
-    state = np.asarray(state)
-    v = np.asarray(v, dtype=float)
-    occupied = np.where(state == OCCUPIED, v >= t_e, v > t_o)
-    out = np.where(occupied, OCCUPIED, EMPTY).astype(np.int8)
+    out = _hysteresis(np.asarray(state), np.asarray(v, dtype=float), t_o, t_e)
     return int(out) if out.ndim == 0 else out
+
+
+def _hysteresis(state: ArrayLike, v: Real, t_o: float, t_e: float) -> NDArray[np.int8]:
+    """Fig 12's arithmetic on checked thresholds (:func:`hysteresis`; kit.grid)."""
+    occupied = np.where(state == OCCUPIED, v >= t_e, v > t_o)
+    return np.where(occupied, OCCUPIED, EMPTY).astype(np.int8)
