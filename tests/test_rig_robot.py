@@ -85,3 +85,45 @@ def test_pings_start_on_the_clock_s_ticks_after_idle_spells() -> None:
     assert [row[0] for row in rows] == [
         end - (steps - k) * rig.pan.dt for k in range(1, steps + 1)
     ]
+
+
+def test_moves_and_turns_skip_no_tick_a_ping_would_catch() -> None:
+    # The clock sleeps through a move or turn (SimRig._clock): the ping after
+    # one still starts on the first tick at or after its end, on a tick too.
+    env = simpy.Environment()
+    rig = SimRig(env, _Wall())  # type: ignore[arg-type]  # echo is all it reads
+    period = rig._period
+    ends: list[int] = []
+    starts: list[int] = []
+
+    def proc():  # type: ignore[no-untyped-def]
+        for move in (7.0, None, 5.5, 0.4, None, 12.0):
+            if move is None:
+                yield from rig.turn(math.pi / 2)
+            else:
+                yield from rig.move(rig.speed * move * period / 1e6)
+            ends.append(int(env.now))
+            starts.append((yield from rig.ping()).t)
+
+    env.run(env.process(proc()))
+    assert ends[0] == 7 * period  # a move that ends on a tick: pings on it
+    assert starts == [-(-end // period) * period for end in ends]
+
+
+def test_a_ping_from_another_process_during_a_move_waits_for_the_next_tick() -> None:
+    env = simpy.Environment()
+    rig = SimRig(env, _Wall())  # type: ignore[arg-type]  # echo is all it reads
+    period = rig._period
+    starts: list[int] = []
+
+    def mover():  # type: ignore[no-untyped-def]
+        yield from rig.move(rig.speed * 20 * period / 1e6)
+
+    def pinger():  # type: ignore[no-untyped-def]
+        yield env.timeout(3 * period + period // 3)
+        starts.append((yield from rig.ping()).t)
+        starts.append((yield from rig.ping()).t)
+
+    env.process(mover())
+    env.run(env.process(pinger()))
+    assert starts == [4 * period, 5 * period]

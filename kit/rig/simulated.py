@@ -186,6 +186,10 @@ class SimRig:
         except (AttributeError, NotImplementedError):  # a world with no walls
             pass
         self._tick: simpy.Event = env.event()
+        # Until when the process driving the rig moves or turns (ticks),
+        # and when the clock wakes next: see _clock.
+        self._busy_until = self._wake = int(env.now)
+        self._skipping = False
         self._clock_proc = env.process(self._clock())
 
     # --- processes -----------------------------------------------------------
@@ -195,15 +199,31 @@ class SimRig:
 
         A tick nobody waits for (the robot is moving, turning or panning) is
         not triggered: the same untriggered event stands for the next tick,
-        and the order of every other event is the same.
+        and the order of every other event is the same.  While the process
+        driving the rig moves or turns until ``_busy_until``, it cannot
+        ping: the clock sleeps from one tick to the last tick before then in
+        one timeout, and from there it times the next tick as it always does
+        (scheduled one period ahead, at that tick), so SimPy orders that tick
+        against the end of the move as before.  A ping from another process
+        meanwhile wakes the clock (:meth:`ping`), which then ticks on the
+        same period.
         """
         env = self.env
         period = self._period
+        origin = int(env.now)
+        wait = period
         while True:
-            yield env.timeout(period)
+            self._wake, self._skipping = int(env.now) + wait, wait > period
+            try:
+                yield env.timeout(wait)
+            except simpy.Interrupt:  # a ping while the clock skipped ticks
+                wait = period - (int(env.now) - origin) % period
+                continue
             if self._tick.callbacks:
                 tick, self._tick = self._tick, env.event()
                 tick.succeed(env.now)
+            # The ticks before the last one ahead of _busy_until wait for nobody.
+            wait = period * max((self._busy_until - int(env.now) - 1) // period, 1)
 
     def counter(self, r: float) -> tuple[int, float, float]:
         """The counter for a true range ``r`` m: ``(N, d, TOF)``.
@@ -291,6 +311,10 @@ class SimRig:
 
         Returns the :class:`kit.rig.Reading`.
         """
+        if self._skipping and self._wake - self._period >= self.env.now:
+            # Another process pings during a move: the clock ticks again.
+            self._busy_until = int(self.env.now)
+            self._clock_proc.interrupt()
         yield self._tick
         return (yield from self._emission())
 
@@ -309,14 +333,18 @@ class SimRig:
         ):
             self.log.append(self.env.now, ev.BLOCKED, distance, h)
             return False
-        yield self.env.timeout(ticks(abs(distance) / self.speed))
+        dt = ticks(abs(distance) / self.speed)
+        self._busy_until = int(self.env.now) + dt  # no ping before (_clock)
+        yield self.env.timeout(dt)
         self._x, self._y = nx, ny
         self.log.append(self.env.now, ev.MOVE, distance, h)
         return True
 
     def turn(self, angle: float) -> Generator[simpy.Event, object, bool]:
         """Turn the base in place by ``angle`` rad (90 deg in ``turn_time``)."""
-        yield self.env.timeout(ticks(self.turn_time * abs(angle) / HALF_PI))
+        dt = ticks(self.turn_time * abs(angle) / HALF_PI)
+        self._busy_until = int(self.env.now) + dt  # no ping before (_clock)
+        yield self.env.timeout(dt)
         self._h = snap_heading(self._h + angle)
         self.log.append(self.env.now, ev.TURN, angle, self._h)
         return True
