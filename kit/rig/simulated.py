@@ -274,17 +274,15 @@ class SimRig:
         if d is None:
             end, arrival = self._listen, (ev.SILENCE, self._n_max, math.nan)
         burst = self._burst_t
+        # Nothing acts on the transducer until both are over: one wait, and
+        # the burst's end and the arrival logged each at its own time.
+        yield env.timeout(max(end, burst))
         if end > burst:
-            yield env.timeout(burst)
-            log.append(env.now, ev.BURST, s.burst)
-            yield env.timeout(end - burst)
-            log.append(env.now, *arrival)
+            log.append(t0 + burst, ev.BURST, s.burst)
+            log.append(t0 + end, *arrival)
         else:  # an echo from nearer than c * burst / 2 comes back during the burst
-            yield env.timeout(end)
-            log.append(env.now, *arrival)
-            if burst > end:
-                yield env.timeout(burst - end)
-            log.append(env.now, ev.BURST, s.burst)
+            log.append(t0 + end, *arrival)
+            log.append(t0 + burst, ev.BURST, s.burst)
         reading = Reading(int(t0), x, y, h, pan, tilt, n, d)  # t0: integer ticks
         self.readings.append(reading)
         return reading
