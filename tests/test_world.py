@@ -623,3 +623,24 @@ def test_a_big_world_casts_no_rays_and_rays_from_nowhere():
             assert np.all(t == np.inf) and np.all(j == -1)
             assert world.echo(x, 3.0, 0.0) is None
             assert world.echo(x, 3.0, 0.0, -0.2) is None
+
+
+def test_kept_ray_ranges_stay_bounded_and_hostile_poses_echo_nothing(monkeypatch):
+    """The echo keeps each pose's ray ranges; NaN poses (never equal to
+    themselves, so never found again) must not grow that store without end."""
+    import pathlib
+
+    from kit import scenario as ks
+    from kit.world import polygon
+
+    monkeypatch.setattr(polygon, "_RANGES_KEPT", 16)
+    root = pathlib.Path(__file__).resolve().parents[1]
+    w = ks.load(root / "scenarios" / "tiny_room.yaml").world
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # cos(inf) is NaN, said once
+        for bad in ((math.nan, 1.0, 0.0), (1.0, 1.0, math.inf), (1e300, 1.0, 0.0)):
+            assert w.echo(*bad) is None
+        for _ in range(100):
+            w.echo(math.nan, 1.0, 0.0)
+    assert len(w._ranges_of) <= 16
+    assert w.echo(1.0, 1.0, 0.0) is not None  # a real pose still echoes
