@@ -918,6 +918,17 @@ def test_every_default_is_the_tables():
     assert OccupancyGrid(3, 3, 1.0).k == fields.FIELD["model.k"].default
 
 
+def test_the_tables_notes_state_no_material_angle_but_the_worlds():
+    # The notes once said smooth walls turn away echoes beyond 10 deg while the
+    # world used 22.5 deg: a value written twice drifts.
+    for f in ks.FIELDS:
+        for name, deg in re.findall(r"(\w+) \(([0-9.]+) deg\)", f.notes):
+            if name in kw.MATERIALS:
+                angle = math.degrees(kw.MATERIALS[name].critical_angle)
+                assert float(deg) == pytest.approx(angle), (f.path, name)
+    assert "kit.world.MATERIALS" in fields.FIELD["materials"].notes
+
+
 def test_a_new_field_is_one_line_of_the_table(monkeypatch):
     row = fields._row("model.switch | bool | true | | | | a switch for this test")
     monkeypatch.setattr(fields, "FIELDS", (*fields.FIELDS, row))

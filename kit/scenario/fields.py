@@ -127,7 +127,7 @@ world                        | str     | polygon |         |            |      |
 grid.cols                    | int     | 75      | cells   | > 0        |      | sec. 8
 grid.rows                    | int     | 45      | cells   | > 0        |      | sec. 8
 grid.cell                    | float   | 0.19812 | m       | [0.001, 10] L |   | sec. 8: 0.65 ft
-materials                    | mapping |         |         |            |      | name -> {critical_angle}, added to smooth (10 deg) and rough (90 deg), or replacing them
+materials                    | mapping |         |         |            |      | name -> {critical_angle}, added to the built-in smooth and rough (kit.world.MATERIALS), or replacing them
 materials.*.critical_angle   | float   | 90      | deg     | (0, 90]    |      | beyond it a surface sends no echo back
 room.boundary                | polygon |         | cells   |            | cell | default: the grid's rectangle
 room.material                | material| smooth  |         |            |      | of the walls
