@@ -30,7 +30,10 @@ scores NN1's decisions, and the rule "any input > 0", against it.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
+from itertools import pairwise
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -67,42 +70,61 @@ class Map(Protocol):
     state: NDArray[np.int8]
 
 
+#: A point (x, y), m.
+Point = Sequence[float] | NDArray[np.float64]
+
 #: Probabilities are clipped to [P_CLIP, 1 - P_CLIP] in the cross-entropy.
 P_CLIP = 1e-6
 
 
 def _crossed(
-    a: ArrayLike, b: ArrayLike, cols: int, rows: int, cell: float
+    a: Point, b: Point, cols: int, rows: int, cell: float
 ) -> NDArray[np.bool_]:
-    """``(rows, cols)`` bool: the cells a segment ``a -> b`` passes through.
+    """``(rows, cols)`` bool: the cells a segment ``a -> b`` passes through
+    (:func:`_crossed_cells`)."""
+    out = np.zeros((rows, cols), dtype=bool)
+    for r, c in _crossed_cells(a, b, cols, rows, cell):
+        out[r, c] = True
+    return out
+
+
+def _crossed_cells(
+    a: Point, b: Point, cols: int, rows: int, cell: float
+) -> list[tuple[int, int]]:
+    """The cells ``(row, col)`` of the grid a segment ``a -> b`` passes through.
 
     The segment is cut at every grid line it crosses (once where it passes
     through a grid vertex); the cell of each piece's midpoint is crossed.  A
     piece lying on a grid line is moved a hair to the segment's left (its free
     side), so a wall on a cell border marks the cell on the room's side.
+
+    Plain floats, not NumPy: a segment crosses a few grid lines (a move of
+    the robot one or two), where NumPy's calls would cost more than their
+    arithmetic, which is the same element by element.
     """
-    out = np.zeros((rows, cols), dtype=bool)
-    p, q = np.asarray(a, float) / cell, np.asarray(b, float) / cell
-    d = q - p
+    p = (float(a[0]) / cell, float(a[1]) / cell)
+    q = (float(b[0]) / cell, float(b[1]) / cell)
+    d = (q[0] - p[0], q[1] - p[1])
     length = math.hypot(*d)
     if length == 0:
-        return out
+        return []
     cuts = [0.0, 1.0]
     for axis in (0, 1):
         if d[axis] != 0:
             lo, hi = sorted((p[axis], q[axis]))
-            lines = np.arange(math.ceil(lo), math.floor(hi) + 1, dtype=float)
-            cuts.extend((lines - p[axis]) / d[axis])
-    s = np.sort(np.clip(cuts, 0.0, 1.0))
-    s = s[np.concatenate([[True], np.diff(s) > 1e-12])]  # a vertex: one cut
-    mid = 0.5 * (s[:-1] + s[1:])
+            lines = range(math.ceil(lo), math.floor(hi) + 1)
+            cuts.extend((float(k) - p[axis]) / d[axis] for k in lines)
+    s = sorted(min(max(t, 0.0), 1.0) for t in cuts)
+    s = [s[0]] + [t for t0, t in pairwise(s) if t - t0 > 1e-12]  # a vertex: one cut
     # A piece on a grid line goes to the cell on the segment's left.
-    nudge = 1e-9 * np.array([-d[1], d[0]]) / length
-    pts = p + mid[:, None] * d + nudge
-    c = np.floor(pts[:, 0]).astype(int)
-    r = np.floor(pts[:, 1]).astype(int)
-    ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
-    out[r[ok], c[ok]] = True
+    nudge = (1e-9 * -d[1] / length, 1e-9 * d[0] / length)
+    out = []
+    for s0, s1 in pairwise(s):
+        mid = 0.5 * (s0 + s1)
+        c = math.floor(p[0] + mid * d[0] + nudge[0])
+        r = math.floor(p[1] + mid * d[1] + nudge[1])
+        if 0 <= c < cols and 0 <= r < rows:
+            out.append((r, c))
     return out
 
 
@@ -387,11 +409,19 @@ def obstructed(
     if not near.any():
         return np.zeros(len(b), dtype=bool)
     seg = seg[near]
-    half = 0.5 * float(fov)
-    offsets = np.linspace(-half, half, int(rays)) if rays > 1 else np.zeros(1)
-    angles = (b[:, None] + offsets).ravel()
+    angles = (b[:, None] + _fan(float(fov), int(rays))).ravel()
     t, _ = cast_rays(float(x), float(y), angles, seg[:, 0], seg[:, 1])
     return t.reshape(len(b), -1).min(axis=1) <= safety
+
+
+@functools.lru_cache(maxsize=16)
+def _fan(fov: float, rays: int) -> NDArray[np.float64]:
+    """The rays' offsets from a cone's axis, ``rays`` evenly over ``fov`` rad
+    (read-only: the same for every position of a run, so computed once)."""
+    half = 0.5 * fov
+    offsets = np.linspace(-half, half, rays) if rays > 1 else np.zeros(1)
+    offsets.flags.writeable = False
+    return offsets
 
 
 def surfaces_near(
@@ -509,15 +539,20 @@ def path_cells(
            [1, 1, 1, 0]])
     """
     out = np.zeros((int(rows), int(cols)), dtype=bool)
-    tr = np.asarray(trajectory, dtype=float).reshape(-1, 5)
+    cols, rows = int(cols), int(rows)
+    tr = np.asarray(trajectory, dtype=float).reshape(-1, 5).tolist()
+    cells: list[tuple[int, int]] = []
     done: set[tuple[float, float, float, float]] = set()  # moves made again
-    for i, (_, x, y, _, k) in enumerate(tr):
-        c, r = int(math.floor(x / cell)), int(math.floor(y / cell))
+    for (_, x, y, _, k), nxt in zip(tr, [*tr[1:], None], strict=True):
+        c, r = math.floor(x / cell), math.floor(y / cell)
         if 0 <= c < cols and 0 <= r < rows:
-            out[r, c] = True
-        if i + 1 < len(tr) and tr[i + 1, 4] == k:
-            move = (x, y, tr[i + 1, 1], tr[i + 1, 2])
+            cells.append((r, c))
+        if nxt is not None and nxt[4] == k:
+            move = (x, y, nxt[1], nxt[2])
             if move not in done:
                 done.add(move)
-                out |= _crossed((x, y), tr[i + 1, 1:3], int(cols), int(rows), cell)
+                cells += _crossed_cells((x, y), nxt[1:3], cols, rows, cell)
+    if cells:
+        r, c = zip(*cells, strict=True)
+        out[list(r), list(c)] = True
     return out
