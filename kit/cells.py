@@ -34,13 +34,14 @@ True
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Cells", "MARGIN"]
+__all__ = ["Cells", "MARGIN", "sector_middles"]
 
 MARGIN = 1e-9  # m, widens bounding boxes against rounding at their edges
 
@@ -271,7 +272,22 @@ class Cells:
         >>> Cells(20, 10, 0.2, math.radians(30))._arc(0.1, 1.1, 0.0, 2.0, 4)[1].tolist()
         [10, 10, 10, 10]
         """
-        theta = -self.omega / 2 + (np.arange(n) + 0.5) * self.omega / n
-        a = b + theta
+        a = b + sector_middles(self.omega, n)
         col, row = self.w2g(x + r * np.cos(a), y + r * np.sin(a))
-        return np.clip(row, 0, self.rows - 1), np.clip(col, 0, self.cols - 1)
+        # np.clip, in two ufuncs (np.clip's wrappers cost more on 4 cells).
+        row = np.minimum(np.maximum(row, 0), self.rows - 1)
+        return row, np.minimum(np.maximum(col, 0), self.cols - 1)
+
+
+@functools.lru_cache(maxsize=64)
+def sector_middles(omega: float, n: int) -> Floats:
+    """The angles theta (rad) of the middles of ``n`` equal sectors across
+    ``[-omega/2, omega/2]``, from the beam's right to its left (read-only:
+    the same for every reading of a grid, so computed once).
+
+    >>> sector_middles(1.0, 4).tolist()
+    [-0.375, -0.125, 0.125, 0.375]
+    """
+    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
+    theta.flags.writeable = False
+    return theta

@@ -20,6 +20,7 @@ import simpy
 from numpy.typing import ArrayLike, NDArray
 
 from kit import equations as eq
+from kit.cells import sector_middles
 from kit.nets import DIRECTIONS
 from kit.rig import Rig, Step, ticks
 from kit.rig.events import HALF_PI, PAN
@@ -387,8 +388,7 @@ def _arc_profile(omega: float, n: int) -> NDArray[np.float64]:
     """Eq. (9) at the middles of the ``n`` sectors of an arc, as
     :meth:`kit.grid.OccupancyGrid.arc_cells` cuts it (read-only: the same for
     every reading of a grid, so computed once)."""
-    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
-    profile = np.asarray(eq.po_theta(theta, omega), dtype=float)
+    profile = np.asarray(eq.po_theta(sector_middles(omega, n), omega), dtype=float)
     profile.flags.writeable = False
     return profile
 
