@@ -543,11 +543,12 @@ def path_cells(
     tr = np.asarray(trajectory, dtype=float).reshape(-1, 5).tolist()
     cells: list[tuple[int, int]] = []
     done: set[tuple[float, float, float, float]] = set()  # moves made again
-    for (_, x, y, _, k), nxt in zip(tr, [*tr[1:], None], strict=True):
+    for i, (_, x, y, _, k) in enumerate(tr):
         c, r = math.floor(x / cell), math.floor(y / cell)
         if 0 <= c < cols and 0 <= r < rows:
             cells.append((r, c))
-        if nxt is not None and nxt[4] == k:
+        if i + 1 < len(tr) and tr[i + 1][4] == k:
+            nxt = tr[i + 1]
             move = (x, y, nxt[1], nxt[2])
             if move not in done:
                 done.add(move)

@@ -283,3 +283,35 @@ def test_path_cells_follow_each_scan_and_skip_the_jumps_between():
     traj = [[0, 0.5, 0.5, 0, 0], [1, 0.5, 2.5, 0, 0], [2, 3.5, 0.5, 0, 1]]
     cells = km.path_cells(traj, 4, 3, 1.0)
     assert cells[:, 0].all() and cells[0, 3] and cells.sum() == 4
+
+
+def test_path_cells_of_no_position_and_of_one():
+    assert not km.path_cells(np.zeros((0, 5)), 4, 3, 1.0).any()
+    one = km.path_cells([[0, 2.5, 1.5, 0, 0]], 4, 3, 1.0)
+    assert one[1, 2] and one.sum() == 1
+    outside = km.path_cells([[0, 9.0, 1.5, 0, 0], [1, 9.0, 2.5, 0, 0]], 4, 3, 1.0)
+    assert not outside.any()
+
+
+def test_crossed_cells_match_the_grid_of_crossed_cells():
+    # A diagonal through a grid vertex, one along a grid line, one outside.
+    for a, b in [
+        ((0.0, 0.0), (3.0, 3.0)),
+        ((0.0, 1.0), (4.0, 1.0)),
+        ((-2, 5), (-1, 6)),
+    ]:
+        cells = km._crossed_cells(a, b, 4, 3, 1.0)
+        grid = km._crossed(a, b, 4, 3, 1.0)
+        assert sorted(zip(*np.nonzero(grid), strict=True)) == sorted(cells)
+    assert km._crossed_cells((0.0, 0.0), (3.0, 3.0), 4, 3, 1.0) == [
+        (0, 0),
+        (1, 1),
+        (2, 2),
+    ]
+    assert km._crossed_cells((0.0, 1.0), (4.0, 1.0), 4, 3, 1.0) == [
+        (1, 0),
+        (1, 1),
+        (1, 2),
+        (1, 3),
+    ]  # on the line y = 1, the cells on its left (above)
+    assert km._crossed_cells((1, 1), (1, 1), 4, 3, 1.0) == []
