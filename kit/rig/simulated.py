@@ -27,6 +27,7 @@ The controller that drives it (or a serial rig) is :mod:`kit.controller`;
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
@@ -77,6 +78,9 @@ class Stepper:
         self.log = log
         self.kind = kind
         self.index = 0
+        # The angles after each step of a run from index i0 by n steps, by
+        # (i0, n): a scan repeats the same few runs (right, ahead, left).
+        self._runs: dict[tuple[int, int], list[float]] = {}
 
     @property
     def angle(self) -> float:
@@ -107,10 +111,16 @@ class Stepper:
         if abs(n) > 1:
             yield self.env.timeout(dt * (abs(n) - 1))
         yield self.env.timeout(dt)
-        i0, step, kind, nan = self.index, self.step, self.kind, math.nan
-        self.log.rows.extend(
-            (t0 + k * dt, kind, (i0 + k * d) * step, nan) for k in range(1, abs(n) + 1)
-        )
+        i0 = self.index
+        angles = self._runs.get((i0, n))
+        if angles is None:
+            angles = [(i0 + k * d) * self.step for k in range(1, abs(n) + 1)]
+            if len(self._runs) < 64:
+                self._runs[(i0, n)] = angles
+        # Step k (1, 2, ...) at t0 + k dt, at its angle.
+        times = itertools.count(t0 + dt, dt)
+        kinds, nans = itertools.repeat(self.kind), itertools.repeat(math.nan)
+        self.log.rows.extend(zip(times, kinds, angles, nans, strict=False))
         self.index = i0 + n
         return abs(n)
 
@@ -293,16 +303,26 @@ class SimRig:
         return (self._x, self._y, self._h)
 
     def pan_to(self, angle: float) -> Generator[simpy.Event, Any, int]:
-        """Turn M2 to ``angle`` rad, one step per event; returns the steps made."""
-        if self.pan.steps_to(angle) == 0:
-            return 0
-        return (yield self.env.process(self.pan.run(angle)))
+        """Turn M2 to ``angle`` rad (:meth:`Stepper.run`); returns the steps made."""
+        return (yield from self._drive(self.pan, angle))
 
     def tilt_to(self, angle: float) -> Generator[simpy.Event, Any, int]:
-        """Turn M1 to ``angle`` rad, one step per event; returns the steps made."""
-        if self.tilt.steps_to(angle) == 0:
+        """Turn M1 to ``angle`` rad (:meth:`Stepper.run`); returns the steps made."""
+        return (yield from self._drive(self.tilt, angle))
+
+    def _drive(self, motor: Stepper, angle: float) -> Generator[simpy.Event, Any, int]:
+        """Run ``motor`` to ``angle`` inside the caller's process.
+
+        The caller resumes when a process of the motor's own would have
+        ended: that process's end is one more event at the motor's last
+        tick, after the events already due then (the ping clock's among
+        them), as the timeout of 0 is.
+        """
+        if motor.steps_to(angle) == 0:
             return 0
-        return (yield self.env.process(self.tilt.run(angle)))
+        steps = yield from motor.run(angle)
+        yield self.env.timeout(0)
+        return steps
 
     def ping(self) -> Generator[simpy.Event, object, Reading]:
         """Wait for the ping clock's next tick, emit, wait for the echo.
