@@ -176,8 +176,9 @@ def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
 
 def _pe_theta(theta: _Floats, omega: Real) -> _Floats:
     """Eq. (6)'s arithmetic on checked arguments (:func:`pe_theta`; kit.grid)."""
-    value = 1.0 - (2.0 * theta / omega) ** 2
-    return np.where(np.abs(theta) <= omega / 2, value, 0.0)
+    half = omega / 2  # theta / half is 2 theta / omega, rounded the same
+    value = 1.0 - (theta / half) ** 2
+    return np.where(np.abs(theta) <= half, value, 0.0)
 
 
 def p_empty(
@@ -251,8 +252,9 @@ def po_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike) -> Real:
 
 def _po_delta(delta: _Floats, r: Real, eps: Real) -> _Floats:
     """Eq. (8)'s arithmetic on checked arguments (:func:`po_delta`; kit.grid)."""
-    value = 1.0 - ((delta - r) / eps) ** 2
-    return np.where(np.abs(delta - r) <= eps, value, 0.0)
+    off = delta - r
+    value = 1.0 - (off / eps) ** 2
+    return np.where(np.abs(off) <= eps, value, 0.0)
 
 
 def po_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
@@ -412,7 +414,12 @@ def certainty(p: ArrayLike) -> Real:
     >>> certainty(0.5), certainty(0.95), certainty(0.0)
     (0.0, 0.8999999999999999, -1.0)
     """
-    return _result(2.0 * np.asarray(p, dtype=float) - 1.0)
+    return _result(_certainty(np.asarray(p, dtype=float)))
+
+
+def _certainty(p: _Floats) -> _Floats:
+    """v = 2p - 1 on a float array (:func:`certainty`; kit.grid)."""
+    return 2.0 * p - 1.0
 
 
 #: The certainty values that bound the six classes of Table 3 (sec. 5-2).

@@ -561,7 +561,7 @@ class OccupancyGrid(Cells):
             p[idx] = p_new
             # Without the hysteresis, every cell is compared as if unknown.
             held = before if self.hysteresis else eq.UNKNOWN
-            v_new = eq.certainty(p_new)  # __init__ checked t_e <= t_o:
+            v_new = eq._certainty(p_new)  # __init__ checked t_e <= t_o:
             after = eq._hysteresis(held, v_new, self.t_o, self.t_e)
         else:
             assert self.l is not None  # made by __init__ for the log-odds rule
