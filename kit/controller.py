@@ -551,7 +551,7 @@ def threshold_rule(inputs: ArrayLike) -> Three:
     (True, False, True)
     """
     e = np.asarray(inputs, dtype=float).reshape(3, -1)
-    a, b, c = (bool(v) for v in np.any(e > 0, axis=1).tolist())
+    a, b, c = np.any(e > 0, axis=1).tolist()  # Python bools
     return (a, b, c)
 
 

@@ -137,9 +137,10 @@ def _pe_delta(delta: _Floats, r: Real, eps: Real, rmin: Real) -> _Floats:
     """Eq. (5)'s arithmetic on checked arguments (:func:`pe_delta`; kit.grid)."""
     span = r - eps - rmin
     inside = (delta >= rmin) & (delta <= r - eps) & (span > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        value = 1.0 - ((delta - rmin) / span) ** 2
-    return np.where(inside, value, 0.0)
+    # (delta - R_min) / span inside; 1 elsewhere, where P_E is 1 - 1 = 0 and
+    # span may be 0: nothing is divided there.
+    ratio = np.divide(delta - rmin, span, out=np.ones(np.shape(inside)), where=inside)
+    return 1.0 - ratio**2
 
 
 def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
