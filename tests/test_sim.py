@@ -141,6 +141,46 @@ def test_pan_of_90_degrees_takes_its_steps_and_time():
     assert np.all(np.diff(pan_t) == ticks(1 / 200))
 
 
+@pytest.mark.parametrize("pan_rate", [5.0, 10.0, 20.0, 200.0, 333.0])
+def test_a_pan_then_a_ping_as_with_a_stepper_process_of_its_own(pan_rate):
+    # SimRig drives its steppers inside the caller's process; the pings after
+    # a pan come at the same ticks, and the log is the same row for row, as
+    # when the stepper ran as a process of its own (the old SimRig), also when
+    # the last step ends on one of the ping clock's ticks.  The order decides
+    # there when the clock timed that tick after the last step's timeout was
+    # set (steps as slow as the clock's period or slower: 5 and 10 steps/s).
+    robot = Robot(**{**ROBOT.__dict__, "pan_rate": pan_rate})
+
+    def scan(own_process):
+        env = simpy.Environment()
+        rig = sim.SimRig(env, BoxWorld(), Sensor(), robot, pose=(1.0, 1.5, 0.0))
+
+        def pan(angle):
+            if own_process:
+                if rig.pan.steps_to(angle):
+                    yield env.process(rig.pan.run(angle))
+            else:
+                yield from rig.pan_to(angle)
+
+        def proc(env):
+            # The first pan starts on a tick (t = 0): its last step ends on one.
+            for angle in (math.pi / 2, math.pi, math.pi / 2, 0.0, math.pi):
+                yield from pan(angle)
+                for _ in range(2):
+                    yield from rig.ping()
+            yield from rig.move(0.2)  # ends on a tick: a pan from there
+            yield from pan(0.0)
+            yield from rig.ping()
+
+        env.process(proc(env))
+        env.run(until=ticks(200.0))
+        return rig.log.rows, [r.t for r in rig.readings]
+
+    old, new = scan(True), scan(False)
+    assert len(new[1]) == 11
+    assert new == old
+
+
 def test_tilt_stepper_moves_one_step_per_event():
     env, rig = make_rig()
     log = []
