@@ -379,7 +379,8 @@ def _ping_inputs(
         rows, cols = grid.arc_cells(x, y, bearing, q, n)
         cx, cy = grid.g2w(cols, rows)
         d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
-        out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
+        # Eq. (8) without its checks: arc_cells took q > 0, the grid eps > 0.
+        out += po_theta * eq._po_delta(d, q, eps)
     return out / len(rs)
 
 
