@@ -20,6 +20,7 @@ import simpy
 from numpy.typing import ArrayLike, NDArray
 
 from kit import equations as eq
+from kit.cells import sector_middles
 from kit.nets import DIRECTIONS
 from kit.rig import Rig, Step, ticks
 from kit.rig.events import HALF_PI, PAN
@@ -378,7 +379,8 @@ def _ping_inputs(
         rows, cols = grid.arc_cells(x, y, bearing, q, n)
         cx, cy = grid.g2w(cols, rows)
         d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
-        out += po_theta * np.asarray(eq.po_delta(d, q, eps), dtype=float)  # eq. (8)
+        # Eq. (8) without its checks: arc_cells took q > 0, the grid eps > 0.
+        out += po_theta * eq._po_delta(d, q, eps)
     return out / len(rs)
 
 
@@ -387,8 +389,7 @@ def _arc_profile(omega: float, n: int) -> NDArray[np.float64]:
     """Eq. (9) at the middles of the ``n`` sectors of an arc, as
     :meth:`kit.grid.OccupancyGrid.arc_cells` cuts it (read-only: the same for
     every reading of a grid, so computed once)."""
-    theta = -omega / 2 + (np.arange(n) + 0.5) * omega / n
-    profile = np.asarray(eq.po_theta(theta, omega), dtype=float)
+    profile = np.asarray(eq.po_theta(sector_middles(omega, n), omega), dtype=float)
     profile.flags.writeable = False
     return profile
 
@@ -551,7 +552,7 @@ def threshold_rule(inputs: ArrayLike) -> Three:
     (True, False, True)
     """
     e = np.asarray(inputs, dtype=float).reshape(3, -1)
-    a, b, c = (bool(v) for v in np.any(e > 0, axis=1).tolist())
+    a, b, c = np.any(e > 0, axis=1).tolist()  # Python bools
     return (a, b, c)
 
 
