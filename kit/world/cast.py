@@ -195,6 +195,7 @@ class Caster:
         self.x = np.empty((2, m, rays))  # [-s, t]
         self.ns, self.t = self.x
         self.heights = np.empty((m, rays))  # full: faster to compare than (m, 1)
+        self.heights_loaded = False  # whether load() has filled self.heights
         # Views made once (making a view costs as much as a small operation).
         self.dx, self.dy = self.d
         self.wy_ex, self.wx_ey = self.cross

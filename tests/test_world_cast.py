@@ -1,0 +1,58 @@
+"""The ray caster's own checks (its results: tests/test_cast_before.py)."""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import textwrap
+
+import numpy as np
+import pytest
+
+from kit.world import cast
+
+
+def _assigned(fn: ast.FunctionDef) -> set[str]:
+    """The attributes ``self.NAME`` that ``fn`` assigns (plainly or by tuple)."""
+    names = set()
+    for node in ast.walk(fn):
+        targets = []
+        if isinstance(node, ast.Assign):
+            targets = node.targets
+        elif isinstance(node, (ast.AugAssign, ast.AnnAssign)):
+            targets = [node.target]
+        for target in targets:
+            for t in ast.walk(target):
+                if (
+                    isinstance(t, ast.Attribute)
+                    and isinstance(t.value, ast.Name)
+                    and t.value.id == "self"
+                ):
+                    names.add(t.attr)
+    return names
+
+
+@pytest.mark.parametrize("cls", [cast.Surfaces, cast.Caster])
+def test_attributes_are_created_in_init(cls):
+    """Every attribute a method sets is first set in ``__init__`` itself, so
+    that an instance has all of them from the start (not only once a method
+    that happens to be called from ``__init__`` has run)."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    methods = {f.name: f for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)}
+    created = _assigned(methods["__init__"])
+    for name, fn in methods.items():
+        late = _assigned(fn) - created
+        assert not late, f"{cls.__name__}.{name} creates {sorted(late)}"
+
+
+def test_a_tilted_cast_after_load_uses_the_new_heights():
+    """``load`` makes the next tilted cast copy the heights again."""
+    low = cast.Surfaces.of([[2.0, -1.0]], [[2.0, 1.0]], heights=[0.5])
+    tall = cast.Surfaces.of([[2.0, -1.0]], [[2.0, 1.0]], heights=[3.0])
+    caster = cast.Caster(low, 1)
+    assert caster.heights_loaded is False
+    up = np.array([0.0])
+    # From 0.3 m, tilted up 20 deg: 1.03 m high at 2 m, over the low surface.
+    assert caster.cast(0.0, 0.0, up, tilt=0.35, h0=0.3).row.tolist() == [0]
+    caster.load(tall)
+    assert caster.cast(0.0, 0.0, up, tilt=0.35, h0=0.3).row.tolist() == [1]
