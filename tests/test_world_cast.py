@@ -56,3 +56,19 @@ def test_a_tilted_cast_after_load_uses_the_new_heights():
     assert caster.cast(0.0, 0.0, up, tilt=0.35, h0=0.3).row.tolist() == [0]
     caster.load(tall)
     assert caster.cast(0.0, 0.0, up, tilt=0.35, h0=0.3).row.tolist() == [1]
+
+
+def test_the_denominator_is_kept_only_when_asked():
+    """``incidence`` keeps ``d x e`` of each ray's surface (0 for none), which
+    the specular dropout needs; a plain cast leaves it out."""
+    s = cast.Surfaces.of([[2.0, -1.0]], [[2.0, 1.0]])
+    alpha = np.array([0.0, 0.4, np.pi])
+    plain = cast.Caster(s, 3).cast(0.0, 0.0, alpha)
+    assert plain.denom is None
+    hits = cast.Caster(s, 3).cast(0.0, 0.0, alpha, incidence=True)
+    assert hits.denom is not None
+    # d x e with e = (0, 2): 2 cos(alpha), and 0 where no surface is met.
+    np.testing.assert_array_equal(hits.denom, [2.0, 2.0 * np.cos(0.4), 0.0])
+    np.testing.assert_array_equal(hits.t, plain.t)
+    nowhere = cast.Caster(s, 3).cast(np.nan, 0.0, alpha, incidence=True)
+    assert nowhere.denom is not None and not nowhere.denom.any()

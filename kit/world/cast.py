@@ -19,7 +19,7 @@ without a test, and the surface's own index is ``row - 1``.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -106,8 +106,11 @@ class Surfaces:
         return self.table.shape[1]
 
 
-class Hits(NamedTuple):
+@dataclass(slots=True)
+class Hits:
     """What :meth:`Caster.cast` found, per ray.
+
+    (A slotted dataclass: made once per fan, it costs half a NamedTuple.)
 
     Attributes
     ----------
@@ -115,9 +118,9 @@ class Hits(NamedTuple):
         Distance along the ray to its nearest hit, ``inf`` for none.
     row : (R,) int array
         Row of that surface in the caster's :class:`Surfaces` (0: none).
-    denom : (R,) float array
-        ``d x e`` of that surface (0 for none): ``|d x e| / |e|`` is the
-        cosine of the horizontal incidence.
+    denom : (R,) float array or None
+        With ``incidence``: ``d x e`` of that surface (0 for none);
+        ``|d x e| / |e|`` is the cosine of the horizontal incidence.
     d : (2, R) float array
         The rays' directions ``[cos alpha; sin alpha]``: the caster's own
         array, overwritten by its next cast.
@@ -128,7 +131,7 @@ class Hits(NamedTuple):
 
     t: FloatArray
     row: IntArray
-    denom: FloatArray
+    denom: FloatArray | None
     d: FloatArray
     t_every: FloatArray | None = None
 
@@ -235,10 +238,13 @@ class Caster:
         tilt: float = 0.0,
         h0: float = 0.0,
         every: bool = False,
+        incidence: bool = False,
     ) -> Hits:
         """Each ray's nearest surface, from ``(x, y)`` at angles ``alpha`` (R,).
 
-        ``every`` keeps :attr:`Hits.t_every`.
+        ``every`` keeps :attr:`Hits.t_every`, ``incidence``
+        :attr:`Hits.denom` (left out by default: a cast alone needs only
+        ``t`` and ``row``, and the copy costs one NumPy call).
 
         With ``tilt`` (rad, the beam's elevation) the ray at horizontal
         distance ``t`` is at height ``h0 + t tan(tilt)``, and meets only the
@@ -246,47 +252,54 @@ class Caster:
         (cast it against :meth:`Surfaces.level`).  A ray from a non-finite
         position meets nothing.
         """
-        rays = self.rays
         if not (math.isfinite(x) and math.isfinite(y)):
-            none = np.zeros(rays, dtype=np.intp)
-            t_none = np.full((len(self.table[0]), rays), np.inf) if every else None
-            d = np.array([np.cos(alpha), np.sin(alpha)])
-            return Hits(np.full(rays, np.inf), none, np.zeros(rays), d, t_none)
-        fail, fail2, inv = self.fail, self.fail2, self.inv
-        np.cos(alpha, out=self.dx)
-        np.sin(alpha, out=self.dy)
+            return self._nowhere(alpha, every, incidence)
+        fail, inv, denom, ok = self.fail, self.inv, self.denom, self.invertible
+        # (The out arrays passed by position: a keyword costs a little per call,
+        # and a fan's arithmetic, a few microseconds, is spread over twenty.)
+        np.cos(alpha, self.dx)
+        np.sin(alpha, self.dy)
         self.pos[0, 0], self.pos[1, 0] = y, x
-        np.subtract(self.a_yx, self.pos, out=self.w)
-        np.multiply(self.w, self.e_xy, out=self.cross)
-        np.subtract(self.wx_ey, self.wy_ex, out=self.nt_m)
-        np.dot(self.cols, self.d, out=self.pq)
-        np.subtract(self.p, self.q, out=self.b)
-        denom = self.denom
-        ok = np.greater_equal(denom, D_MIN, out=self.invertible)
+        np.subtract(self.a_yx, self.pos, self.w)
+        np.multiply(self.w, self.e_xy, self.cross)
+        np.subtract(self.wx_ey, self.wy_ex, self.nt_m)
+        np.dot(self.cols, self.d, self.pq)
+        np.subtract(self.p, self.q, self.b)
+        np.greater_equal(denom, D_MIN, ok)
         if self.both_sides:
             ok |= denom <= -D_MIN
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
         np.reciprocal(denom, out=inv, where=ok)
-        np.multiply(self.mns, inv, out=self.ns)
-        t = np.multiply(self.nt, inv, out=self.t)
+        np.multiply(self.mns, inv, self.ns)
+        t = np.multiply(self.nt, inv, self.t)
         # A ray misses where -s > eps, -s <= -(1 + eps) or t <= t_min.
-        np.less_equal(self.x, self.low, out=fail2)
-        np.logical_or(self.fail_ns, self.fail_t, out=fail)
-        fail |= np.greater(self.ns, _NS_HI, out=self.fail_ns)
+        np.less_equal(self.x, self.low, self.fail2)
+        np.logical_or(self.fail_ns, self.fail_t, fail)
+        fail |= np.greater(self.ns, _NS_HI, self.fail_ns)
         t_every = np.where(fail, np.inf, t) if every else None
         if tilt:
             if not self.heights_loaded:
                 self.heights[...] = self.table[4][:, None]
                 self.heights_loaded = True
-            zt = np.multiply(t, math.tan(tilt), out=self.zt)
+            zt = np.multiply(t, math.tan(tilt), self.zt)
             zt += h0
-            fail |= np.less(zt, 0.0, out=self.fail_ns)
-            fail |= np.greater(zt, self.heights, out=self.fail_ns)
+            fail |= np.less(zt, 0.0, self.fail_ns)
+            fail |= np.greater(zt, self.heights, self.fail_ns)
         np.putmask(t, fail, np.inf)
         row = t.argmin(axis=0)
-        flat = np.multiply(row, self.n_rays, out=self.flat)
+        flat = np.multiply(row, self.n_rays, self.flat)
         flat += self.columns
-        return Hits(t.take(flat), row, denom.take(flat), self.d, t_every)
+        hit_denom = denom.take(flat) if incidence else None
+        return Hits(t.take(flat), row, hit_denom, self.d, t_every)
+
+    def _nowhere(self, alpha: FloatArray, every: bool, incidence: bool) -> Hits:
+        """The hits of rays from a non-finite position: none."""
+        rays = self.rays
+        none = np.zeros(rays, dtype=np.intp)
+        t_none = np.full((len(self.table[0]), rays), np.inf) if every else None
+        d = np.array([np.cos(alpha), np.sin(alpha)])
+        denom = np.zeros(rays) if incidence else None
+        return Hits(np.full(rays, np.inf), none, denom, d, t_none)
 
 
 def cast_rays(

@@ -148,8 +148,11 @@ def returning(hits: Hits, tilt: float, tables: EchoTables) -> FloatArray:
     """Step 3, specular dropout: each ray's ``t`` where it returns, else inf.
 
     The incidence's cosine is ``|d x e| / |e| cos(tilt)``; the ray returns
-    when it exceeds the cosine of the surface's critical angle.
+    when it exceeds the cosine of the surface's critical angle.  ``hits``
+    must come from a cast with ``incidence``.
     """
+    if hits.denom is None:
+        raise ValueError("returning() needs hits cast with incidence=True")
     ret = np.abs(hits.denom)
     if tilt:
         ret *= math.cos(tilt)

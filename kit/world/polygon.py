@@ -264,10 +264,12 @@ class PolygonWorld:
         tilt: float,
         every: bool = False,
         cull: bool = True,
+        incidence: bool = False,
     ) -> Hits:
-        """:meth:`Caster.cast` from ``(x, y)``, rows numbered as in
-        ``self._surfaces``.  Above :attr:`cull_above` surfaces, a fan first
-        drops the surfaces out of its wedge (:meth:`_in_fan`)."""
+        """:meth:`Caster.cast` from ``(x, y)`` (``every`` and ``incidence`` as
+        there), rows numbered as in ``self._surfaces``.  Above
+        :attr:`cull_above` surfaces, a fan first drops the surfaces out of its
+        wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
         surfaces = self._surfaces if tilt else self._level
         big = len(self._a) > self.cull_above and self._cullable
@@ -277,7 +279,7 @@ class PolygonWorld:
             caster = self._casters.get(key)
             if caster is None:
                 caster = self._casters[key] = Caster(surfaces, len(alpha))
-            return caster.cast(x, y, alpha, tilt, h0, every)
+            return caster.cast(x, y, alpha, tilt, h0, every, incidence)
         idx = self._in_fan(x, y, alpha)
         # The same, and by subset size rounded up (the subset padded with row
         # 0, the sentinel that no ray meets).
@@ -291,12 +293,12 @@ class PolygonWorld:
             self._casters[key] = caster
         else:
             caster.load(surfaces, rows)
-        hits = caster.cast(x, y, alpha, tilt, h0, every)
+        hits = caster.cast(x, y, alpha, tilt, h0, every, incidence)
         t_every = None
         if hits.t_every is not None:
             t_every = np.full((len(surfaces), len(alpha)), np.inf)
             t_every[rows[1 : len(idx) + 1]] = hits.t_every[1 : len(idx) + 1]
-        return hits._replace(row=rows[hits.row], t_every=t_every)
+        return Hits(hits.t, rows[hits.row], hits.denom, hits.d, t_every)
 
     def _in_fan(self, x: float, y: float, alpha: FloatArray) -> NDArray[np.intp]:
         """Indices of the segments that may meet the fan (a conservative cull).
@@ -382,7 +384,7 @@ class PolygonWorld:
         # A beam tilted down may meet a low obstacle's top: it needs every
         # crossing of the obstacle's sides, not the nearest alone.
         every = tilt < 0.0 and bool(self._low)
-        hits = self._hits(x, y, alpha, tilt, every=every)
+        hits = self._hits(x, y, alpha, tilt, every=every, incidence=True)
         r = em.returning(hits, tilt, self._tables)
         r = em.corner_returns(r, x, y, hits, tilt, self._tables)
         if tilt:
