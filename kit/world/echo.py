@@ -89,8 +89,8 @@ class EchoTables:
         Their heights (``nan`` where none).
     crit : (m + 1,) float, rad
         Critical angle of the surface's material.
-    ends_x, ends_y : (m + 1, 2) float, m
-        The surface's ends.
+    ends : (2, m + 1, 2) float, m
+        The surface's ends ``[x; y]``.
     h0 : float, m
         The sensor's height.
     tan_half_spacing : float
@@ -104,8 +104,7 @@ class EchoTables:
     corner_any: BoolArray
     corner_height: FloatArray
     crit: FloatArray
-    ends_x: FloatArray
-    ends_y: FloatArray
+    ends: FloatArray
     h0: float
     tan_half_spacing: float
     wavelength: float
@@ -136,8 +135,12 @@ class EchoTables:
             corner_any=_rows([False, False], corner_any),
             corner_height=_rows([math.nan, math.nan], corner_height),
             crit=_rows(0.0, crit),
-            ends_x=_rows([0.0, 0.0], np.column_stack([a[:, 0], b[:, 0]])),
-            ends_y=_rows([0.0, 0.0], np.column_stack([a[:, 1], b[:, 1]])),
+            ends=np.stack(
+                [
+                    _rows([0.0, 0.0], np.column_stack([a[:, 0], b[:, 0]])),
+                    _rows([0.0, 0.0], np.column_stack([a[:, 1], b[:, 1]])),
+                ]
+            ),
             h0=sensor.height,
             tan_half_spacing=math.tan(half_spacing),
             wavelength=sensor.c / frequency,
@@ -181,20 +184,32 @@ def corner_returns(
     flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=0)
     if not np.count_nonzero(flags):
         return r
-    cx = tables.ends_x.take(row, axis=0) - x
-    cy = tables.ends_y.take(row, axis=0) - y
-    dist = np.sqrt(cx * cx + cy * cy)
+    # [c_x; c_y], (2, R, 2), and each sum of x and y terms from two views of
+    # one product: a NumPy call per step for both coordinates and both ends
+    # (at 25 rays, the calls cost more than their arithmetic).
+    c = tables.ends.take(row, axis=1)
+    c[0] -= x
+    c[1] -= y
+    cc = c * c
+    dist = cc[0] + cc[1]
+    np.sqrt(dist, out=dist)
     if tilt:
-        z = tables.h0 + dist * math.tan(tilt)
+        z = dist * math.tan(tilt)
+        z += tables.h0
         # (no height: nan, which compares False, without a warning)
-        flags = flags & (z >= 0) & (z <= tables.corner_height.take(row, axis=0))
+        flags &= z >= 0
+        flags &= z <= tables.corner_height.take(row, axis=0)
         flags &= (abs(tilt) < tables.crit.take(row))[:, None]
-    dx, dy = hits.d[:, :, None]
-    dot = dx * cx + dy * cy
-    at = np.abs(dx * cy - dy * cx) <= tables.tan_half_spacing * dot
-    t = hits.t[:, None]
-    hx, hy = t * dx - cx, t * dy - cy
-    at |= hx * hx + hy * hy <= tables.wavelength**2
+    d = hits.d[:, :, None]
+    dc = d * c  # [d_x c_x; d_y c_y]
+    dot = dc[0] + dc[1]
+    cross = d[::-1] * c  # [d_y c_x; d_x c_y]
+    at = np.subtract(cross[1], cross[0], out=cross[1])  # d x c
+    np.abs(at, out=at)
+    at = at <= tables.tan_half_spacing * dot
+    h = (hits.t * hits.d)[:, :, None] - c  # t d - c
+    h *= h
+    at |= h[0] + h[1] <= tables.wavelength**2
     at &= flags
     if not np.count_nonzero(at):
         return r
