@@ -73,6 +73,11 @@ def _rows(first: float | list[float] | list[bool], per: _A) -> _A:
     return np.concatenate([np.asarray([first], dtype=per.dtype), per])
 
 
+def _by_end(per: _A) -> _A:
+    """A table ``(m + 1, 2)`` by surface as ``(2, m + 1)``, by end."""
+    return np.ascontiguousarray(per.T)
+
+
 @dataclass(frozen=True)
 class EchoTables:
     """Per-row tables of one world for one sensor, row 0 the sentinel.
@@ -82,15 +87,18 @@ class EchoTables:
     cos_crit_len : (m + 1,) float
         ``|e| cos(critical angle)`` (``-|e|`` for a critical angle of 90 deg,
         so that every incidence returns; ``inf`` at row 0).
-    corner_level, corner_any : (m + 1, 2) bool
-        Concave corners at the surface's ends ``(a, b)``: those as tall as
-        the sensor (for a level beam), and all of them.
-    corner_height : (m + 1, 2) float, m
+    corner_level, corner_any : (2, m + 1) bool
+        Concave corners at the surface's ends ``a`` (row 0) and ``b`` (row
+        1): those as tall as the sensor (for a level beam), and all of them.
+    corner_height : (2, m + 1) float, m
         Their heights (``nan`` where none).
     crit : (m + 1,) float, rad
         Critical angle of the surface's material.
-    ends : (2, m + 1, 2) float, m
-        The surface's ends ``[x; y]``.
+    ends : (2, 2, m + 1) float, m
+        The surface's ends, ``[[a_x, b_x], [a_y, b_y]]``.
+
+    The surfaces go along the last axis (which a fan's ``take`` turns into
+    its rays): NumPy loops fastest along it.
     h0 : float, m
         The sensor's height.
     tan_half_spacing : float
@@ -129,18 +137,14 @@ class EchoTables:
         corner_height = np.column_stack([h_a, h_b])
         with np.errstate(invalid="ignore"):
             corner_level = corner_any & (sensor.height <= corner_height)
+        ends = [np.column_stack([a[:, k], b[:, k]]) for k in (0, 1)]  # x, y
         return cls(
             cos_crit_len=_rows(math.inf, cos_crit * length),
-            corner_level=_rows([False, False], corner_level),
-            corner_any=_rows([False, False], corner_any),
-            corner_height=_rows([math.nan, math.nan], corner_height),
+            corner_level=_by_end(_rows([False, False], corner_level)),
+            corner_any=_by_end(_rows([False, False], corner_any)),
+            corner_height=_by_end(_rows([math.nan, math.nan], corner_height)),
             crit=_rows(0.0, crit),
-            ends=np.stack(
-                [
-                    _rows([0.0, 0.0], np.column_stack([a[:, 0], b[:, 0]])),
-                    _rows([0.0, 0.0], np.column_stack([a[:, 1], b[:, 1]])),
-                ]
-            ),
+            ends=np.stack([_by_end(_rows([0.0, 0.0], e)) for e in ends]),
             h0=sensor.height,
             tan_half_spacing=math.tan(half_spacing),
             wavelength=sensor.c / frequency,
@@ -181,13 +185,13 @@ def corner_returns(
     only while ``|tilt|`` is below the critical angle.
     """
     row = hits.row
-    flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=0)
+    flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=1)
     if not np.count_nonzero(flags):
         return r
-    # [c_x; c_y], (2, R, 2), and each sum of x and y terms from two views of
-    # one product: a NumPy call per step for both coordinates and both ends
-    # (at 25 rays, the calls cost more than their arithmetic).
-    c = tables.ends.take(row, axis=1)
+    # c as [c_x; c_y] (2, 2 ends, R): both coordinates and both ends in each
+    # NumPy call (at 25 rays the calls cost more than their arithmetic), the
+    # rays last, along which NumPy's loops run.
+    c = tables.ends.take(row, axis=2)
     c[0] -= x
     c[1] -= y
     cc = c * c
@@ -198,23 +202,23 @@ def corner_returns(
         z += tables.h0
         # (no height: nan, which compares False, without a warning)
         flags &= z >= 0
-        flags &= z <= tables.corner_height.take(row, axis=0)
-        flags &= (abs(tilt) < tables.crit.take(row))[:, None]
-    d = hits.d[:, :, None]
+        flags &= z <= tables.corner_height.take(row, axis=1)
+        flags &= abs(tilt) < tables.crit.take(row)
+    d = hits.d[:, None]
     dc = d * c  # [d_x c_x; d_y c_y]
     dot = dc[0] + dc[1]
-    cross = d[::-1] * c  # [d_y c_x; d_x c_y]
-    at = np.subtract(cross[1], cross[0], out=cross[1])  # d x c
+    cross = d * c[::-1]  # [d_x c_y; d_y c_x]
+    at = cross[0] - cross[1]  # d x c
     np.abs(at, out=at)
     at = at <= tables.tan_half_spacing * dot
-    h = (hits.t * hits.d)[:, :, None] - c  # t d - c
+    h = (hits.t * hits.d)[:, None] - c  # t d - c
     h *= h
     at |= h[0] + h[1] <= tables.wavelength**2
     at &= flags
     if not np.count_nonzero(at):
         return r
     dist[~at] = np.inf
-    return np.minimum(r, dist.min(axis=1))
+    return np.minimum(r, np.minimum(dist[0], dist[1]))
 
 
 def horizontal(

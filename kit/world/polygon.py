@@ -227,8 +227,8 @@ class PolygonWorld:
 
     def corners(self) -> FloatArray:
         """The concave corners (corner reflectors), ``(k, 2)``, m."""
-        at = self._tables.corner_any[1:]
-        pts = np.concatenate([self._a[at[:, 0]], self._b[at[:, 1]]])
+        at_a, at_b = self._tables.corner_any[:, 1:]
+        pts = np.concatenate([self._a[at_a], self._b[at_b]])
         return np.unique(pts, axis=0) if len(pts) else pts.reshape(0, 2)
 
     def cast(
