@@ -52,9 +52,11 @@ def _smallest_invertible() -> float:
 # ``s`` test (``s`` is then infinite or nan): treating it as parallel changes
 # nothing, and keeps every quotient finite.
 D_MIN = _smallest_invertible()
-# ``-(1 + S_EPS) <= -s <= S_EPS`` written with a strict lower bound.
-_NS_HI = S_EPS
+# A ray meets a surface where ``-(1 + S_EPS) <= -s <= S_EPS``: it misses
+# where ``-s <= _NS_LO`` or ``_NS_HI <= -s``, the bounds the next doubles
+# out (the same outcome for every double, nan included, as the strict test).
 _NS_LO = float(np.nextafter(-(1.0 + S_EPS), -np.inf))
+_NS_HI = float(np.nextafter(S_EPS, np.inf))
 
 
 class Surfaces:
@@ -194,26 +196,31 @@ class Caster:
         self.b = np.empty((2 * m, rays))  # [d x e; -(w x d)]
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.invertible = np.empty((m, rays), dtype=bool)
+        self.d_min = np.full((m, rays), D_MIN)  # (full: faster than a scalar)
         self.inv = np.empty((m, rays))
-        self.x = np.empty((2, m, rays))  # [-s, t]
-        self.ns, self.t = self.x
-        self.heights = np.empty((m, rays))  # full: faster to compare than (m, 1)
+        # A ray misses where -s > eps, t <= T_MIN or -s < -(1 + eps): all three
+        # tests are one comparison, lhs <= rhs, of two overlapping windows of
+        # one buffer, [hi, t, -s, T_MIN, lo] (the constant planes full-sized:
+        # comparing same-shaped arrays is the fastest).
+        tests = np.empty((5, m, rays))
+        tests[0], tests[3], tests[4] = _NS_HI, T_MIN, _NS_LO
+        self.lhs, self.rhs = tests[0:3], tests[2:5]  # [hi, t, -s], [-s, T_MIN, lo]
+        self.t, self.ns = tests[1], tests[2]
+        # A tilted beam misses where z < 0 or the surface's top < z: likewise
+        # one comparison, of [z, heights] < [0, z] in [0, z, heights].
+        heights = np.zeros((3, m, rays))
+        self.zt, self.heights = heights[1], heights[2]
+        self.z_lhs, self.z_rhs = heights[1:3], heights[0:2]
         self.heights_loaded = False  # whether load() has filled self.heights
+        # The tests' outcomes: the three of every ray, then the beam's two.
+        self.failed = np.empty((5, m, rays), dtype=bool)
+        self.failed_ray, self.failed_beam = self.failed[:3], self.failed[3:]
+        self.fail = np.empty((m, rays), dtype=bool)
         # Views made once (making a view costs as much as a small operation).
         self.dx, self.dy = self.d
         self.wy_ex, self.wx_ey = self.cross
         self.nt_m = self.nt[:, 0]
-        # The failing side of -s >= -(1 + eps) and t > T_MIN, for each entry of
-        # [-s, t] (a full array: comparing same-shaped arrays is the fastest).
-        self.low = np.full((2, m, rays), _NS_LO)
-        self.low[1] = T_MIN
-        self.fail2 = np.empty((2, m, rays), dtype=bool)
-        self.fail = np.empty((m, rays), dtype=bool)
-        self.fail_ns, self.fail_t = self.fail2
-        self.zt = np.empty((m, rays))
         self.columns = np.arange(rays)
-        self.flat = np.empty(rays, dtype=np.intp)
-        self.n_rays = np.intp(rays)  # (a NumPy integer: no conversion per call)
         self.load(surfaces, rows)
 
     def load(self, surfaces: Surfaces, rows: IntArray | None = None) -> None:
@@ -265,32 +272,33 @@ class Caster:
         np.subtract(self.wx_ey, self.wy_ex, self.nt_m)
         np.dot(self.cols, self.d, self.pq)
         np.subtract(self.p, self.q, self.b)
-        np.greater_equal(denom, D_MIN, ok)
+        np.greater_equal(denom, self.d_min, ok)
         if self.both_sides:
             ok |= denom <= -D_MIN
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
         np.reciprocal(denom, out=inv, where=ok)
         np.multiply(self.mns, inv, self.ns)
         t = np.multiply(self.nt, inv, self.t)
-        # A ray misses where -s > eps, -s <= -(1 + eps) or t <= t_min.
-        np.less_equal(self.x, self.low, self.fail2)
-        np.logical_or(self.fail_ns, self.fail_t, fail)
-        fail |= np.greater(self.ns, _NS_HI, self.fail_ns)
-        t_every = np.where(fail, np.inf, t) if every else None
+        failed = self.failed_ray
+        np.less_equal(self.lhs, self.rhs, failed)
+        t_every = None
+        if every:
+            np.logical_or.reduce(failed, axis=0, out=fail)
+            t_every = np.where(fail, np.inf, t)
         if tilt:
             if not self.heights_loaded:
                 self.heights[...] = self.table[4][:, None]
                 self.heights_loaded = True
             zt = np.multiply(t, math.tan(tilt), self.zt)
             zt += h0
-            fail |= np.less(zt, 0.0, self.fail_ns)
-            fail |= np.greater(zt, self.heights, self.fail_ns)
+            np.less(self.z_lhs, self.z_rhs, self.failed_beam)
+            failed = self.failed  # both the ray's tests and the beam's
+        np.logical_or.reduce(failed, axis=0, out=fail)
         np.putmask(t, fail, np.inf)
         row = t.argmin(axis=0)
-        flat = np.multiply(row, self.n_rays, self.flat)
-        flat += self.columns
-        hit_denom = denom.take(flat) if incidence else None
-        return Hits(t.take(flat), row, hit_denom, self.d, t_every)
+        # (one fancy index: faster than a flat index's three NumPy calls)
+        hit_denom = denom[row, self.columns] if incidence else None
+        return Hits(t[row, self.columns], row, hit_denom, self.d, t_every)
 
     def _nowhere(self, alpha: FloatArray, every: bool, incidence: bool) -> Hits:
         """The hits of rays from a non-finite position: none."""
