@@ -25,6 +25,9 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 _A = TypeVar("_A", FloatArray, BoolArray)
 
+# Rows of [d_x; d_y] that make [[d_x, d_x], [d_y, d_y]] and its swap.
+_AT_BOTH_ENDS = np.array([0, 0, 1, 1, 1, 1, 0, 0])
+
 
 def concave_corners(
     a: FloatArray, b: FloatArray, heights: FloatArray
@@ -204,14 +207,18 @@ def corner_returns(
         flags &= z >= 0
         flags &= z <= tables.corner_height.take(row, axis=1)
         flags &= abs(tilt) < tables.crit.take(row)
-    d = hits.d[:, None]
-    dc = d * c  # [d_x c_x; d_y c_y]
+    # The rays' directions at both ends, [d_x; d_y] and [d_y; d_x], each
+    # (2, 2, R) like c, from one take: products of same-shaped arrays are
+    # the fastest (a broadcast costs as much as two).
+    dd = hits.d.take(_AT_BOTH_ENDS, axis=0).reshape(2, 2, 2, len(row))
+    dc = dd[0] * c  # [d_x c_x; d_y c_y]
     dot = dc[0] + dc[1]
-    cross = d * c[::-1]  # [d_x c_y; d_y c_x]
-    at = cross[0] - cross[1]  # d x c
+    cross = dd[1] * c  # [d_y c_x; d_x c_y]
+    at = cross[1] - cross[0]  # d x c
     np.abs(at, out=at)
     at = at <= tables.tan_half_spacing * dot
-    h = (hits.t * hits.d)[:, None] - c  # t d - c
+    h = hits.t * dd[0]
+    h -= c  # t d - c
     h *= h
     at |= h[0] + h[1] <= tables.wavelength**2
     at &= flags
