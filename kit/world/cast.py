@@ -208,9 +208,9 @@ class Caster:
         self.t, self.ns = tests[1], tests[2]
         # A tilted beam misses where z < 0 or the surface's top < z: likewise
         # one comparison, of [z, heights] < [0, z] in [0, z, heights].
-        heights = np.zeros((3, m, rays))
-        self.zt, self.heights = heights[1], heights[2]
-        self.z_lhs, self.z_rhs = heights[1:3], heights[0:2]
+        beam = np.zeros((3, m, rays))
+        self.zt, self.heights = beam[1], beam[2]
+        self.z_lhs, self.z_rhs = beam[1:3], beam[0:2]  # [z, heights], [0, z]
         self.heights_loaded = False  # whether load() has filled self.heights
         # The tests' outcomes: the three of every ray, then the beam's two.
         self.failed = np.empty((5, m, rays), dtype=bool)
