@@ -72,3 +72,22 @@ def test_the_denominator_is_kept_only_when_asked():
     np.testing.assert_array_equal(hits.t, plain.t)
     nowhere = cast.Caster(s, 3).cast(np.nan, 0.0, alpha, incidence=True)
     assert nowhere.denom is not None and not nowhere.denom.any()
+
+
+def test_the_rewritten_bounds_agree_with_the_strict_tests():
+    """The caster tests ``-s`` as ``hi <= -s`` and ``-s <= lo``: around each
+    bound, and for nan and the infinities, the same outcome as the strict
+    ``-s > eps`` and ``-s < -(1 + eps)``."""
+    eps = cast.S_EPS
+    near = []
+    for bound in (eps, -(1.0 + eps)):
+        v = bound
+        for _ in range(4):
+            v = np.nextafter(v, -np.inf)
+        for _ in range(9):
+            near.append(v)
+            v = np.nextafter(v, np.inf)
+    ns = np.array(near + [0.0, -0.5, np.nan, np.inf, -np.inf])
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(cast._NS_HI <= ns, ns > eps)
+        np.testing.assert_array_equal(ns <= cast._NS_LO, ns < -(1.0 + eps))
