@@ -212,9 +212,12 @@ class Caster:
         self.zt, self.heights = beam[1], beam[2]
         self.z_lhs, self.z_rhs = beam[1:3], beam[0:2]  # [z, heights], [0, z]
         self.heights_loaded = False  # whether load() has filled self.heights
-        # The tests' outcomes: the three of every ray, then the beam's two.
-        self.failed = np.empty((5, m, rays), dtype=bool)
-        self.failed_ray, self.failed_beam = self.failed[:3], self.failed[3:]
+        # The tests' outcomes: -s above eps, t too near, -s below -(1 + eps),
+        # then the tilted beam's z under the floor, z over the surface.
+        failed = np.empty((5, m, rays), dtype=bool)
+        self.failed_ray, self.failed_beam = failed[:3], failed[3:]
+        self.failed_each = tuple(failed)  # (ORed one by one: a reduction over
+        # the first axis is slower, and much slower for large m)
         self.fail = np.empty((m, rays), dtype=bool)
         # Views made once (making a view costs as much as a small operation).
         self.dx, self.dy = self.d
@@ -279,12 +282,11 @@ class Caster:
         np.reciprocal(denom, out=inv, where=ok)
         np.multiply(self.mns, inv, self.ns)
         t = np.multiply(self.nt, inv, self.t)
-        failed = self.failed_ray
-        np.less_equal(self.lhs, self.rhs, failed)
-        t_every = None
-        if every:
-            np.logical_or.reduce(failed, axis=0, out=fail)
-            t_every = np.where(fail, np.inf, t)
+        np.less_equal(self.lhs, self.rhs, self.failed_ray)
+        above, near, below, under, over = self.failed_each
+        np.logical_or(above, near, fail)
+        fail |= below
+        t_every = np.where(fail, np.inf, t) if every else None
         if tilt:
             if not self.heights_loaded:
                 self.heights[...] = self.table[4][:, None]
@@ -292,8 +294,8 @@ class Caster:
             zt = np.multiply(t, math.tan(tilt), self.zt)
             zt += h0
             np.less(self.z_lhs, self.z_rhs, self.failed_beam)
-            failed = self.failed  # both the ray's tests and the beam's
-        np.logical_or.reduce(failed, axis=0, out=fail)
+            fail |= under
+            fail |= over
         np.putmask(t, fail, np.inf)
         row = t.argmin(axis=0)
         # (one fancy index: faster than a flat index's three NumPy calls)
