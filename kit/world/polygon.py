@@ -125,6 +125,10 @@ class PolygonWorld:
         a, b, owner = split(a, b, owner, tol)
         keep = self._visible(a, b, owner, tol, heights)
         self._a, self._b, self._owner = a[keep], b[keep], owner[keep]
+        # The ends by coordinate, [[a_x, b_x], [a_y, b_y]] (2, 2, m), for the
+        # wedge cull: both ends in each NumPy call, on contiguous rows.
+        ends = np.stack([self._a, self._b]).transpose(2, 0, 1)
+        self._ends_xy = np.ascontiguousarray(ends)
         self._crit = np.array([mats[k].critical_angle for k in self._owner])
         self._heights = np.array([heights[k] for k in self._owner], dtype=float)
         self._heights_of = list(heights)
@@ -252,9 +256,9 @@ class PolygonWorld:
         ascending angles spanning under 0.9 pi (asked only of a big world)."""
         if len(self._a) <= self.cull_above or not len(alpha):
             return False
-        return (
-            bool(np.all(np.diff(alpha) >= 0)) and alpha[-1] - alpha[0] < 0.9 * math.pi
-        )
+        # (np.diff and np.all, without their Python wrappers: asked per fan)
+        steps = np.subtract(alpha[1:], alpha[:-1])
+        return bool((steps >= 0).all()) and alpha[-1] - alpha[0] < 0.9 * math.pi
 
     def _hits(
         self,
@@ -307,15 +311,19 @@ class PolygonWorld:
         sensor; a segment with both ends beyond one of the wedge's two edge
         lines, or both behind the sensor, cannot meet it.
         """
-        wax, way = self._a[:, 0] - x, self._a[:, 1] - y
-        wbx, wby = self._b[:, 0] - x, self._b[:, 1] - y
+        # [w_x; w_y] of both ends, w = C - (x, y): each test below is one
+        # NumPy call for both ends, then one "and" of the two.
+        wx, wy = self._ends_xy[0] - x, self._ends_xy[1] - y
         dx, dy = np.cos(alpha), np.sin(alpha)
         rx, ry, lx, ly = dx[0], dy[0], dx[-1], dy[-1]  # right and left edges
         cx, cy = rx + lx, ry + ly
         eps = -1e-9
-        out = ((rx * way - ry * wax) < eps) & ((rx * wby - ry * wbx) < eps)
-        out |= ((wax * ly - way * lx) < eps) & ((wbx * ly - wby * lx) < eps)
-        out |= ((cx * wax + cy * way) < eps) & ((cx * wbx + cy * wby) < eps)
+        right = (rx * wy - ry * wx) < eps
+        left = (wx * ly - wy * lx) < eps
+        behind = (cx * wx + cy * wy) < eps
+        out = right[0] & right[1]
+        out |= left[0] & left[1]
+        out |= behind[0] & behind[1]
         return np.flatnonzero(~out)
 
     # (The signature of the World protocol's echo, kit.world.shapes: the same
