@@ -196,7 +196,6 @@ class Caster:
         self.b = np.empty((2 * m, rays))  # [d x e; -(w x d)]
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.invertible = np.empty((m, rays), dtype=bool)
-        self.d_min = np.full((m, rays), D_MIN)  # (full: faster than a scalar)
         self.inv = np.empty((m, rays))
         # A ray misses where -s > eps, t <= T_MIN or -s < -(1 + eps): all three
         # tests are one comparison, lhs <= rhs, of two overlapping windows of
@@ -275,7 +274,7 @@ class Caster:
         np.subtract(self.wx_ey, self.wy_ex, self.nt_m)
         np.dot(self.cols, self.d, self.pq)
         np.subtract(self.p, self.q, self.b)
-        np.greater_equal(denom, self.d_min, ok)
+        np.greater_equal(denom, D_MIN, ok)
         if self.both_sides:
             ok |= denom <= -D_MIN
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
