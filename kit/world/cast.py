@@ -196,7 +196,6 @@ class Caster:
         self.b = np.empty((2 * m, rays))  # [d x e; -(w x d)]
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.invertible = np.empty((m, rays), dtype=bool)
-        self.inv = np.empty((m, rays))
         # A ray misses where -s > eps, t <= T_MIN or -s < -(1 + eps): all three
         # tests are one comparison, lhs <= rhs, of two overlapping windows of
         # one buffer, [hi, t, -s, T_MIN, lo] (the constant planes full-sized:
@@ -263,7 +262,7 @@ class Caster:
         """
         if not (math.isfinite(x) and math.isfinite(y)):
             return self._nowhere(alpha, every, incidence)
-        fail, inv, denom, ok = self.fail, self.inv, self.denom, self.invertible
+        fail, denom, ok = self.fail, self.denom, self.invertible
         # (The out arrays passed by position: a keyword costs a little per call,
         # and a fan's arithmetic, a few microseconds, is spread over twenty.)
         np.cos(alpha, self.dx)
@@ -277,10 +276,13 @@ class Caster:
         np.greater_equal(denom, D_MIN, ok)
         if self.both_sides:
             ok |= denom <= -D_MIN
+        # 1 / denom goes where t will be, then becomes t in place (an array
+        # fewer to stream through, which the large worlds feel).
+        inv = t = self.t
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
         np.reciprocal(denom, out=inv, where=ok)
         np.multiply(self.mns, inv, self.ns)
-        t = np.multiply(self.nt, inv, self.t)
+        np.multiply(self.nt, inv, t)
         np.less_equal(self.lhs, self.rhs, self.failed_ray)
         above, near, below, under, over = self.failed_each
         np.logical_or(above, near, fail)
