@@ -98,10 +98,9 @@ class EchoTables:
     crit : (m + 1,) float, rad
         Critical angle of the surface's material.
     ends : (2, 2, m + 1) float, m
-        The surface's ends, ``[[a_x, b_x], [a_y, b_y]]``.
-
-    The surfaces go along the last axis (which a fan's ``take`` turns into
-    its rays): NumPy loops fastest along it.
+        The surface's ends, ``[[a_x, b_x], [a_y, b_y]]``.  (In these tables
+        the surfaces go along the last axis, which a fan's ``take`` turns
+        into its rays: NumPy's loops run fastest along it.)
     h0 : float, m
         The sensor's height.
     tan_half_spacing : float
