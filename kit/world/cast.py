@@ -19,7 +19,7 @@ without a test, and the surface's own index is ``row - 1``.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,9 +52,11 @@ def _smallest_invertible() -> float:
 # ``s`` test (``s`` is then infinite or nan): treating it as parallel changes
 # nothing, and keeps every quotient finite.
 D_MIN = _smallest_invertible()
-# ``-(1 + S_EPS) <= -s <= S_EPS`` written with a strict lower bound.
-_NS_HI = S_EPS
+# A ray meets a surface where ``-(1 + S_EPS) <= -s <= S_EPS``: it misses
+# where ``-s <= _NS_LO`` or ``_NS_HI <= -s``, the bounds the next doubles
+# out (the same outcome for every double, nan included, as the strict test).
 _NS_LO = float(np.nextafter(-(1.0 + S_EPS), -np.inf))
+_NS_HI = float(np.nextafter(S_EPS, np.inf))
 
 
 class Surfaces:
@@ -106,8 +108,11 @@ class Surfaces:
         return self.table.shape[1]
 
 
-class Hits(NamedTuple):
+@dataclass(slots=True)
+class Hits:
     """What :meth:`Caster.cast` found, per ray.
+
+    (A slotted dataclass: made once per fan, it costs half a NamedTuple.)
 
     Attributes
     ----------
@@ -115,9 +120,9 @@ class Hits(NamedTuple):
         Distance along the ray to its nearest hit, ``inf`` for none.
     row : (R,) int array
         Row of that surface in the caster's :class:`Surfaces` (0: none).
-    denom : (R,) float array
-        ``d x e`` of that surface (0 for none): ``|d x e| / |e|`` is the
-        cosine of the horizontal incidence.
+    denom : (R,) float array or None
+        With ``incidence``: ``d x e`` of that surface (0 for none);
+        ``|d x e| / |e|`` is the cosine of the horizontal incidence.
     d : (2, R) float array
         The rays' directions ``[cos alpha; sin alpha]``: the caster's own
         array, overwritten by its next cast.
@@ -128,7 +133,7 @@ class Hits(NamedTuple):
 
     t: FloatArray
     row: IntArray
-    denom: FloatArray
+    denom: FloatArray | None
     d: FloatArray
     t_every: FloatArray | None = None
 
@@ -191,25 +196,32 @@ class Caster:
         self.b = np.empty((2 * m, rays))  # [d x e; -(w x d)]
         self.denom, self.mns = self.b[:m], self.b[m:]
         self.invertible = np.empty((m, rays), dtype=bool)
-        self.inv = np.empty((m, rays))
-        self.x = np.empty((2, m, rays))  # [-s, t]
-        self.ns, self.t = self.x
-        self.heights = np.empty((m, rays))  # full: faster to compare than (m, 1)
+        # A ray misses where -s > eps, t <= T_MIN or -s < -(1 + eps): all three
+        # tests are one comparison, lhs <= rhs, of two overlapping windows of
+        # one buffer, [hi, t, -s, T_MIN, lo] (the constant planes full-sized:
+        # comparing same-shaped arrays is the fastest).
+        tests = np.empty((5, m, rays))
+        tests[0], tests[3], tests[4] = _NS_HI, T_MIN, _NS_LO
+        self.lhs, self.rhs = tests[0:3], tests[2:5]  # [hi, t, -s], [-s, T_MIN, lo]
+        self.t, self.ns = tests[1], tests[2]
+        # A tilted beam misses where z < 0 or the surface's top < z: likewise
+        # one comparison, of [z, heights] < [0, z] in [0, z, heights].
+        beam = np.zeros((3, m, rays))
+        self.zt, self.heights = beam[1], beam[2]
+        self.z_lhs, self.z_rhs = beam[1:3], beam[0:2]  # [z, heights], [0, z]
+        self.heights_loaded = False  # whether load() has filled self.heights
+        # The tests' outcomes: -s above eps, t too near, -s below -(1 + eps),
+        # then the tilted beam's z under the floor, z over the surface.
+        failed = np.empty((5, m, rays), dtype=bool)
+        self.failed_ray, self.failed_beam = failed[:3], failed[3:]
+        self.failed_each = tuple(failed)  # (ORed one by one: a reduction over
+        # the first axis is slower, and much slower for large m)
+        self.fail = np.empty((m, rays), dtype=bool)
         # Views made once (making a view costs as much as a small operation).
         self.dx, self.dy = self.d
         self.wy_ex, self.wx_ey = self.cross
         self.nt_m = self.nt[:, 0]
-        # The failing side of -s >= -(1 + eps) and t > T_MIN, for each entry of
-        # [-s, t] (a full array: comparing same-shaped arrays is the fastest).
-        self.low = np.full((2, m, rays), _NS_LO)
-        self.low[1] = T_MIN
-        self.fail2 = np.empty((2, m, rays), dtype=bool)
-        self.fail = np.empty((m, rays), dtype=bool)
-        self.fail_ns, self.fail_t = self.fail2
-        self.zt = np.empty((m, rays))
         self.columns = np.arange(rays)
-        self.flat = np.empty(rays, dtype=np.intp)
-        self.n_rays = np.intp(rays)  # (a NumPy integer: no conversion per call)
         self.load(surfaces, rows)
 
     def load(self, surfaces: Surfaces, rows: IntArray | None = None) -> None:
@@ -234,10 +246,13 @@ class Caster:
         tilt: float = 0.0,
         h0: float = 0.0,
         every: bool = False,
+        incidence: bool = False,
     ) -> Hits:
         """Each ray's nearest surface, from ``(x, y)`` at angles ``alpha`` (R,).
 
-        ``every`` keeps :attr:`Hits.t_every`.
+        ``every`` keeps :attr:`Hits.t_every`, ``incidence``
+        :attr:`Hits.denom` (left out by default: a cast alone needs only
+        ``t`` and ``row``, and the copy costs one NumPy call).
 
         With ``tilt`` (rad, the beam's elevation) the ray at horizontal
         distance ``t`` is at height ``h0 + t tan(tilt)``, and meets only the
@@ -245,47 +260,57 @@ class Caster:
         (cast it against :meth:`Surfaces.level`).  A ray from a non-finite
         position meets nothing.
         """
-        rays = self.rays
         if not (math.isfinite(x) and math.isfinite(y)):
-            none = np.zeros(rays, dtype=np.intp)
-            t_none = np.full((len(self.table[0]), rays), np.inf) if every else None
-            d = np.array([np.cos(alpha), np.sin(alpha)])
-            return Hits(np.full(rays, np.inf), none, np.zeros(rays), d, t_none)
-        fail, fail2, inv = self.fail, self.fail2, self.inv
-        np.cos(alpha, out=self.dx)
-        np.sin(alpha, out=self.dy)
+            return self._nowhere(alpha, every, incidence)
+        fail, denom, ok = self.fail, self.denom, self.invertible
+        # (The out arrays passed by position: a keyword costs a little per call,
+        # and a fan's arithmetic, a few microseconds, is spread over twenty.)
+        np.cos(alpha, self.dx)
+        np.sin(alpha, self.dy)
         self.pos[0, 0], self.pos[1, 0] = y, x
-        np.subtract(self.a_yx, self.pos, out=self.w)
-        np.multiply(self.w, self.e_xy, out=self.cross)
-        np.subtract(self.wx_ey, self.wy_ex, out=self.nt_m)
-        np.dot(self.cols, self.d, out=self.pq)
-        np.subtract(self.p, self.q, out=self.b)
-        denom = self.denom
-        ok = np.greater_equal(denom, D_MIN, out=self.invertible)
+        np.subtract(self.a_yx, self.pos, self.w)
+        np.multiply(self.w, self.e_xy, self.cross)
+        np.subtract(self.wx_ey, self.wy_ex, self.nt_m)
+        np.dot(self.cols, self.d, self.pq)
+        np.subtract(self.p, self.q, self.b)
+        np.greater_equal(denom, D_MIN, ok)
         if self.both_sides:
             ok |= denom <= -D_MIN
+        # 1 / denom goes where t will be, then becomes t in place (an array
+        # fewer to stream through, which the large worlds feel).
+        inv = t = self.t
         inv.fill(0.0)  # t = 0 where not invertible: fails t > T_MIN
         np.reciprocal(denom, out=inv, where=ok)
-        np.multiply(self.mns, inv, out=self.ns)
-        t = np.multiply(self.nt, inv, out=self.t)
-        # A ray misses where -s > eps, -s <= -(1 + eps) or t <= t_min.
-        np.less_equal(self.x, self.low, out=fail2)
-        np.logical_or(self.fail_ns, self.fail_t, out=fail)
-        fail |= np.greater(self.ns, _NS_HI, out=self.fail_ns)
+        np.multiply(self.mns, inv, self.ns)
+        np.multiply(self.nt, inv, t)
+        np.less_equal(self.lhs, self.rhs, self.failed_ray)
+        above, near, below, under, over = self.failed_each
+        np.logical_or(above, near, fail)
+        fail |= below
         t_every = np.where(fail, np.inf, t) if every else None
         if tilt:
             if not self.heights_loaded:
                 self.heights[...] = self.table[4][:, None]
                 self.heights_loaded = True
-            zt = np.multiply(t, math.tan(tilt), out=self.zt)
+            zt = np.multiply(t, math.tan(tilt), self.zt)
             zt += h0
-            fail |= np.less(zt, 0.0, out=self.fail_ns)
-            fail |= np.greater(zt, self.heights, out=self.fail_ns)
+            np.less(self.z_lhs, self.z_rhs, self.failed_beam)
+            fail |= under
+            fail |= over
         np.putmask(t, fail, np.inf)
         row = t.argmin(axis=0)
-        flat = np.multiply(row, self.n_rays, out=self.flat)
-        flat += self.columns
-        return Hits(t.take(flat), row, denom.take(flat), self.d, t_every)
+        # (one fancy index: faster than a flat index's three NumPy calls)
+        hit_denom = denom[row, self.columns] if incidence else None
+        return Hits(t[row, self.columns], row, hit_denom, self.d, t_every)
+
+    def _nowhere(self, alpha: FloatArray, every: bool, incidence: bool) -> Hits:
+        """The hits of rays from a non-finite position: none."""
+        rays = self.rays
+        none = np.zeros(rays, dtype=np.intp)
+        t_none = np.full((len(self.table[0]), rays), np.inf) if every else None
+        d = np.array([np.cos(alpha), np.sin(alpha)])
+        denom = np.zeros(rays) if incidence else None
+        return Hits(np.full(rays, np.inf), none, denom, d, t_none)
 
 
 def cast_rays(

@@ -25,6 +25,9 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 _A = TypeVar("_A", FloatArray, BoolArray)
 
+# Rows of [d_x; d_y] that make [[d_x, d_x], [d_y, d_y]] and its swap.
+_AT_BOTH_ENDS = np.array([0, 0, 1, 1, 1, 1, 0, 0])
+
 
 def concave_corners(
     a: FloatArray, b: FloatArray, heights: FloatArray
@@ -73,6 +76,11 @@ def _rows(first: float | list[float] | list[bool], per: _A) -> _A:
     return np.concatenate([np.asarray([first], dtype=per.dtype), per])
 
 
+def _by_end(per: _A) -> _A:
+    """A table ``(m + 1, 2)`` by surface as ``(2, m + 1)``, by end."""
+    return np.ascontiguousarray(per.T)
+
+
 @dataclass(frozen=True)
 class EchoTables:
     """Per-row tables of one world for one sensor, row 0 the sentinel.
@@ -82,15 +90,17 @@ class EchoTables:
     cos_crit_len : (m + 1,) float
         ``|e| cos(critical angle)`` (``-|e|`` for a critical angle of 90 deg,
         so that every incidence returns; ``inf`` at row 0).
-    corner_level, corner_any : (m + 1, 2) bool
-        Concave corners at the surface's ends ``(a, b)``: those as tall as
-        the sensor (for a level beam), and all of them.
-    corner_height : (m + 1, 2) float, m
+    corner_level, corner_any : (2, m + 1) bool
+        Concave corners at the surface's ends ``a`` (row 0) and ``b`` (row
+        1): those as tall as the sensor (for a level beam), and all of them.
+    corner_height : (2, m + 1) float, m
         Their heights (``nan`` where none).
     crit : (m + 1,) float, rad
         Critical angle of the surface's material.
-    ends_x, ends_y : (m + 1, 2) float, m
-        The surface's ends.
+    ends : (2, 2, m + 1) float, m
+        The surface's ends, ``[[a_x, b_x], [a_y, b_y]]``.  (In these tables
+        the surfaces go along the last axis, which a fan's ``take`` turns
+        into its rays: NumPy's loops run fastest along it.)
     h0 : float, m
         The sensor's height.
     tan_half_spacing : float
@@ -104,8 +114,7 @@ class EchoTables:
     corner_any: BoolArray
     corner_height: FloatArray
     crit: FloatArray
-    ends_x: FloatArray
-    ends_y: FloatArray
+    ends: FloatArray
     h0: float
     tan_half_spacing: float
     wavelength: float
@@ -130,14 +139,14 @@ class EchoTables:
         corner_height = np.column_stack([h_a, h_b])
         with np.errstate(invalid="ignore"):
             corner_level = corner_any & (sensor.height <= corner_height)
+        ends = [np.column_stack([a[:, k], b[:, k]]) for k in (0, 1)]  # x, y
         return cls(
             cos_crit_len=_rows(math.inf, cos_crit * length),
-            corner_level=_rows([False, False], corner_level),
-            corner_any=_rows([False, False], corner_any),
-            corner_height=_rows([math.nan, math.nan], corner_height),
+            corner_level=_by_end(_rows([False, False], corner_level)),
+            corner_any=_by_end(_rows([False, False], corner_any)),
+            corner_height=_by_end(_rows([math.nan, math.nan], corner_height)),
             crit=_rows(0.0, crit),
-            ends_x=_rows([0.0, 0.0], np.column_stack([a[:, 0], b[:, 0]])),
-            ends_y=_rows([0.0, 0.0], np.column_stack([a[:, 1], b[:, 1]])),
+            ends=np.stack([_by_end(_rows([0.0, 0.0], e)) for e in ends]),
             h0=sensor.height,
             tan_half_spacing=math.tan(half_spacing),
             wavelength=sensor.c / frequency,
@@ -148,8 +157,11 @@ def returning(hits: Hits, tilt: float, tables: EchoTables) -> FloatArray:
     """Step 3, specular dropout: each ray's ``t`` where it returns, else inf.
 
     The incidence's cosine is ``|d x e| / |e| cos(tilt)``; the ray returns
-    when it exceeds the cosine of the surface's critical angle.
+    when it exceeds the cosine of the surface's critical angle.  ``hits``
+    must come from a cast with ``incidence``.
     """
+    if hits.denom is None:
+        raise ValueError("returning() needs hits cast with incidence=True")
     ret = np.abs(hits.denom)
     if tilt:
         ret *= math.cos(tilt)
@@ -175,28 +187,44 @@ def corner_returns(
     only while ``|tilt|`` is below the critical angle.
     """
     row = hits.row
-    flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=0)
+    flags = (tables.corner_any if tilt else tables.corner_level).take(row, axis=1)
     if not np.count_nonzero(flags):
         return r
-    cx = tables.ends_x.take(row, axis=0) - x
-    cy = tables.ends_y.take(row, axis=0) - y
-    dist = np.sqrt(cx * cx + cy * cy)
+    # c as [c_x; c_y] (2, 2 ends, R): both coordinates and both ends in each
+    # NumPy call (at 25 rays the calls cost more than their arithmetic), the
+    # rays last, along which NumPy's loops run.
+    c = tables.ends.take(row, axis=2)
+    c[0] -= x
+    c[1] -= y
+    cc = c * c
+    dist = cc[0] + cc[1]
+    np.sqrt(dist, out=dist)
     if tilt:
-        z = tables.h0 + dist * math.tan(tilt)
+        z = dist * math.tan(tilt)
+        z += tables.h0
         # (no height: nan, which compares False, without a warning)
-        flags = flags & (z >= 0) & (z <= tables.corner_height.take(row, axis=0))
-        flags &= (abs(tilt) < tables.crit.take(row))[:, None]
-    dx, dy = hits.d[:, :, None]
-    dot = dx * cx + dy * cy
-    at = np.abs(dx * cy - dy * cx) <= tables.tan_half_spacing * dot
-    t = hits.t[:, None]
-    hx, hy = t * dx - cx, t * dy - cy
-    at |= hx * hx + hy * hy <= tables.wavelength**2
+        flags &= z >= 0
+        flags &= z <= tables.corner_height.take(row, axis=1)
+        flags &= abs(tilt) < tables.crit.take(row)
+    # The rays' directions at both ends, [d_x; d_y] and [d_y; d_x], each
+    # (2, 2, R) like c, from one take: products of same-shaped arrays are
+    # the fastest (a broadcast costs as much as two).
+    dd = hits.d.take(_AT_BOTH_ENDS, axis=0).reshape(2, 2, 2, len(row))
+    dc = dd[0] * c  # [d_x c_x; d_y c_y]
+    dot = dc[0] + dc[1]
+    cross = dd[1] * c  # [d_y c_x; d_x c_y]
+    at = cross[1] - cross[0]  # d x c
+    np.abs(at, out=at)
+    at = at <= tables.tan_half_spacing * dot
+    h = hits.t * dd[0]
+    h -= c  # t d - c
+    h *= h
+    at |= h[0] + h[1] <= tables.wavelength**2
     at &= flags
     if not np.count_nonzero(at):
         return r
     dist[~at] = np.inf
-    return np.minimum(r, dist.min(axis=1))
+    return np.minimum(r, np.minimum(dist[0], dist[1]))
 
 
 def horizontal(

@@ -125,6 +125,10 @@ class PolygonWorld:
         a, b, owner = split(a, b, owner, tol)
         keep = self._visible(a, b, owner, tol, heights)
         self._a, self._b, self._owner = a[keep], b[keep], owner[keep]
+        # The ends by coordinate, [[a_x, b_x], [a_y, b_y]] (2, 2, m), for the
+        # wedge cull: both ends in each NumPy call, on contiguous rows.
+        ends = np.stack([self._a, self._b]).transpose(2, 0, 1)
+        self._ends_xy = np.ascontiguousarray(ends)
         self._crit = np.array([mats[k].critical_angle for k in self._owner])
         self._heights = np.array([heights[k] for k in self._owner], dtype=float)
         self._heights_of = list(heights)
@@ -227,8 +231,8 @@ class PolygonWorld:
 
     def corners(self) -> FloatArray:
         """The concave corners (corner reflectors), ``(k, 2)``, m."""
-        at = self._tables.corner_any[1:]
-        pts = np.concatenate([self._a[at[:, 0]], self._b[at[:, 1]]])
+        at_a, at_b = self._tables.corner_any[:, 1:]
+        pts = np.concatenate([self._a[at_a], self._b[at_b]])
         return np.unique(pts, axis=0) if len(pts) else pts.reshape(0, 2)
 
     def cast(
@@ -252,9 +256,9 @@ class PolygonWorld:
         ascending angles spanning under 0.9 pi (asked only of a big world)."""
         if len(self._a) <= self.cull_above or not len(alpha):
             return False
-        return (
-            bool(np.all(np.diff(alpha) >= 0)) and alpha[-1] - alpha[0] < 0.9 * math.pi
-        )
+        # (np.diff and np.all, without their Python wrappers: asked per fan)
+        steps = np.subtract(alpha[1:], alpha[:-1])
+        return bool((steps >= 0).all()) and alpha[-1] - alpha[0] < 0.9 * math.pi
 
     def _hits(
         self,
@@ -264,10 +268,12 @@ class PolygonWorld:
         tilt: float,
         every: bool = False,
         cull: bool = True,
+        incidence: bool = False,
     ) -> Hits:
-        """:meth:`Caster.cast` from ``(x, y)``, rows numbered as in
-        ``self._surfaces``.  Above :attr:`cull_above` surfaces, a fan first
-        drops the surfaces out of its wedge (:meth:`_in_fan`)."""
+        """:meth:`Caster.cast` from ``(x, y)`` (``every`` and ``incidence`` as
+        there), rows numbered as in ``self._surfaces``.  Above
+        :attr:`cull_above` surfaces, a fan first drops the surfaces out of its
+        wedge (:meth:`_in_fan`)."""
         h0 = self.sensor.height
         surfaces = self._surfaces if tilt else self._level
         big = len(self._a) > self.cull_above and self._cullable
@@ -277,7 +283,7 @@ class PolygonWorld:
             caster = self._casters.get(key)
             if caster is None:
                 caster = self._casters[key] = Caster(surfaces, len(alpha))
-            return caster.cast(x, y, alpha, tilt, h0, every)
+            return caster.cast(x, y, alpha, tilt, h0, every, incidence)
         idx = self._in_fan(x, y, alpha)
         # The same, and by subset size rounded up (the subset padded with row
         # 0, the sentinel that no ray meets).
@@ -291,12 +297,12 @@ class PolygonWorld:
             self._casters[key] = caster
         else:
             caster.load(surfaces, rows)
-        hits = caster.cast(x, y, alpha, tilt, h0, every)
+        hits = caster.cast(x, y, alpha, tilt, h0, every, incidence)
         t_every = None
         if hits.t_every is not None:
             t_every = np.full((len(surfaces), len(alpha)), np.inf)
             t_every[rows[1 : len(idx) + 1]] = hits.t_every[1 : len(idx) + 1]
-        return hits._replace(row=rows[hits.row], t_every=t_every)
+        return Hits(hits.t, rows[hits.row], hits.denom, hits.d, t_every)
 
     def _in_fan(self, x: float, y: float, alpha: FloatArray) -> NDArray[np.intp]:
         """Indices of the segments that may meet the fan (a conservative cull).
@@ -305,15 +311,19 @@ class PolygonWorld:
         sensor; a segment with both ends beyond one of the wedge's two edge
         lines, or both behind the sensor, cannot meet it.
         """
-        wax, way = self._a[:, 0] - x, self._a[:, 1] - y
-        wbx, wby = self._b[:, 0] - x, self._b[:, 1] - y
+        # [w_x; w_y] of both ends, w = C - (x, y): each test below is one
+        # NumPy call for both ends, then one "and" of the two.
+        wx, wy = self._ends_xy[0] - x, self._ends_xy[1] - y
         dx, dy = np.cos(alpha), np.sin(alpha)
         rx, ry, lx, ly = dx[0], dy[0], dx[-1], dy[-1]  # right and left edges
         cx, cy = rx + lx, ry + ly
         eps = -1e-9
-        out = ((rx * way - ry * wax) < eps) & ((rx * wby - ry * wbx) < eps)
-        out |= ((wax * ly - way * lx) < eps) & ((wbx * ly - wby * lx) < eps)
-        out |= ((cx * wax + cy * way) < eps) & ((cx * wbx + cy * wby) < eps)
+        right = (rx * wy - ry * wx) < eps
+        left = (wx * ly - wy * lx) < eps
+        behind = (cx * wx + cy * wy) < eps
+        out = right[0] & right[1]
+        out |= left[0] & left[1]
+        out |= behind[0] & behind[1]
         return np.flatnonzero(~out)
 
     # (The signature of the World protocol's echo, kit.world.shapes: the same
@@ -382,7 +392,7 @@ class PolygonWorld:
         # A beam tilted down may meet a low obstacle's top: it needs every
         # crossing of the obstacle's sides, not the nearest alone.
         every = tilt < 0.0 and bool(self._low)
-        hits = self._hits(x, y, alpha, tilt, every=every)
+        hits = self._hits(x, y, alpha, tilt, every=every, incidence=True)
         r = em.returning(hits, tilt, self._tables)
         r = em.corner_returns(r, x, y, hits, tilt, self._tables)
         if tilt:
