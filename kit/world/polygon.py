@@ -202,9 +202,11 @@ class PolygonWorld:
             if self._heights_of[k + 1] < sensor.height
         ]
         self._casters: dict[tuple[int, ...], Caster] = {}  # by thread, rays (, size)
-        # The ray ranges of the poses read so far, (x, y, bearing, tilt) -> r
-        # (read-only arrays), at most _RANGES_KEPT of them.
-        self._ranges_of: dict[tuple[float, float, float, float], FloatArray] = {}
+        # The ray ranges of the poses read so far, (x, y, bearing, tilt) ->
+        # (r, the nearest of r) (r read-only), at most _RANGES_KEPT of them.
+        self._ranges_of: dict[
+            tuple[float, float, float, float], tuple[FloatArray, float]
+        ] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         # Casters are rebuilt on first use: copies and pickles need not carry
@@ -366,18 +368,20 @@ class PolygonWorld:
         # A cone is read several times from one pose (sensor.pings), and a
         # run comes back to the poses of earlier scans: the rays' ranges
         # depend on the pose alone, so they are kept by pose.
+        # (The nearest too: with no piston's draw, it is the echo's range.)
         pose = (x, y, bearing, tilt)
-        r = self._ranges_of.get(pose)
-        if r is None:
+        kept = self._ranges_of.get(pose)
+        if kept is None:
             r = self._ranges(x, y, bearing, tilt)
+            kept = (r, float(r.min()))
             if len(self._ranges_of) >= _RANGES_KEPT:
                 self._ranges_of.clear()
-            self._ranges_of[pose] = r
+            self._ranges_of[pose] = kept
+        r, best = kept
         if self._directivity is not None:
             d = self._directivity
             keep = d >= 0.5 if rng is None else rng.random(d.shape) < d
-            r = np.where(keep, r, np.inf)
-        best = float(r.min())
+            best = float(np.where(keep, r, np.inf).min())
         if best == math.inf:
             return None
         best /= math.cos(tilt) if tilt else 1.0
