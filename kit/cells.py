@@ -187,6 +187,11 @@ class Cells:
             # The arc reaches its extreme in direction a if a is inside the beam;
             # otherwise the apex stands in (it is in the box already).
             off: Any = (a - b + math.pi) % (2 * math.pi) - math.pi  # float or array
+            if scalar:  # (the apex, x + 0 cos_a, is in the box: nothing to add)
+                if abs(off) <= half:
+                    px.append(x + r_out * cos_a)
+                    py.append(y + r_out * sin_a)
+                continue
             reach = (abs(off) <= half) * r_out  # r_out or 0, exactly
             px.append(x + reach * cos_a)
             py.append(y + reach * sin_a)
@@ -211,9 +216,13 @@ class Cells:
             return None
         dx = self.xc[c0:c1] - x
         dy = self.yc[r0:r1] - y
-        d2 = (dy * dy)[:, None] + dx * dx
-        delta = np.sqrt(d2)
-        theta = (np.arctan2(dy[:, None], dx) + (np.pi - b)) % (2 * np.pi) - np.pi
+        # (Each step in place: the same arithmetic, without a new array each.)
+        delta = (dy * dy)[:, None] + dx * dx
+        np.sqrt(delta, out=delta)
+        theta = np.arctan2(dy[:, None], dx)
+        theta += np.pi - b
+        theta %= 2 * np.pi
+        theta -= np.pi
         return self.index[r0:r1, c0:c1], delta, theta
 
     def _many(

@@ -79,6 +79,7 @@ __all__ = [
 
 #: Hysteresis states of a cell (Fig 12).
 EMPTY, UNKNOWN, OCCUPIED = -1, 0, 1
+_EMPTY_8, _OCCUPIED_8 = np.int8(EMPTY), np.int8(OCCUPIED)  # as a grid stores them
 #: The defaults of the scenario format's table (:mod:`kit.scenario.fields`):
 #: k of p(M|o) and Fig 12's thresholds.
 K = si_default("model.k")
@@ -136,11 +137,14 @@ def pe_delta(delta: ArrayLike, r: ArrayLike, eps: ArrayLike, rmin: ArrayLike) ->
 def _pe_delta(delta: _Floats, r: Real, eps: Real, rmin: Real) -> _Floats:
     """Eq. (5)'s arithmetic on checked arguments (:func:`pe_delta`; kit.grid)."""
     span = r - eps - rmin
-    inside = (delta >= rmin) & (delta <= r - eps) & (span > 0)
+    inside = (delta >= rmin) & (delta <= r - eps)
+    inside &= span > 0
     # (delta - R_min) / span inside; 1 elsewhere, where P_E is 1 - 1 = 0 and
-    # span may be 0: nothing is divided there.
+    # span may be 0: nothing is divided there.  (ratio is a fresh array: the
+    # rest in place.)
     ratio = np.divide(delta - rmin, span, out=np.ones(np.shape(inside)), where=inside)
-    return 1.0 - ratio**2
+    np.square(ratio, out=ratio)
+    return np.subtract(1.0, ratio, out=ratio)
 
 
 def pe_theta(theta: ArrayLike, omega: ArrayLike) -> Real:
@@ -391,7 +395,10 @@ def bayes_update(p: ArrayLike, p_m_o: ArrayLike) -> Real:
 def _bayes(p: _Floats, p_m_o: _Floats) -> _Floats:
     """Eq. (13)'s arithmetic on float arrays (:func:`bayes_update`; kit.grid)."""
     num = p_m_o * p
-    return num / (num + (1.0 - p_m_o) * (1.0 - p))
+    den = (1.0 - p_m_o) * (1.0 - p)
+    den += num  # (in place: the same sums, an array fewer each)
+    num /= den
+    return num
 
 
 def certainty(p: ArrayLike) -> Real:
@@ -506,4 +513,4 @@ def hysteresis(
 def _hysteresis(state: ArrayLike, v: Real, t_o: float, t_e: float) -> NDArray[np.int8]:
     """Fig 12's arithmetic on checked thresholds (:func:`hysteresis`; kit.grid)."""
     occupied = np.where(state == OCCUPIED, v >= t_e, v > t_o)
-    return np.where(occupied, OCCUPIED, EMPTY).astype(np.int8)
+    return np.where(occupied, _OCCUPIED_8, _EMPTY_8)  # int8, as the grid's state

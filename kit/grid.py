@@ -541,12 +541,15 @@ class OccupancyGrid(Cells):
         # The equations' arithmetic without their checks: __init__ checked
         # omega, eps, rmin and k, and the readings' r_pe > rmin.
         p_theta = eq._pe_theta(theta, self.omega)  # eqs. (6) and (9)
-        pe = eq._pe_delta(delta, r_pe, self.eps, self.rmin) * p_theta
-        po = eq._po_delta(delta, r_pe, self.eps) * p_theta  # eq. (7)
-        if isinstance(echo, np.ndarray):
-            po = np.where(echo, po, 0.0)
-        elif not echo:
-            po = np.zeros_like(po)
+        pe = eq._pe_delta(delta, r_pe, self.eps, self.rmin)  # (fresh arrays:
+        pe *= p_theta  # the products in place)
+        if isinstance(echo, np.ndarray) or echo:
+            po = eq._po_delta(delta, r_pe, self.eps)
+            po *= p_theta  # eq. (7)
+            if isinstance(echo, np.ndarray):
+                po = np.where(echo, po, 0.0)
+        else:  # no echo: nothing is probably occupied
+            po = np.zeros_like(pe)
         informed = (pe + po) > 0  # both are >= 0
         pe = pe[informed] if self.k_e is None else pe[informed] * (self.k_e / self.k)
         return eq._likelihood(pe, po[informed], self.k), informed
