@@ -11,10 +11,10 @@ This module models that rig as SimPy processes, each a plain generator on a
 (:data:`kit.rig.US` per second; integer ticks never drift by float rounding):
 
 - the *ping clock* (:meth:`SimRig._clock`), one tick per ``sensor.period``;
-- the *emission* (:meth:`SimRig._emission`): the transmitter's burst
-  (``sensor.burst``) and the echo, which arrives one time of flight after the
-  emission; the counter's N is computed (eqs. 1-3), not counted one event per
-  pulse;
+- the *emission* (:meth:`SimRig.ping`, in the pinging process): the
+  transmitter's burst (``sensor.burst``) and the echo, which arrives one time
+  of flight after the emission; the counter's N is computed (eqs. 1-3), not
+  counted one event per pulse;
 - the *pan stepper* M2 and the *tilt stepper* M1 (:class:`Stepper`), steps of
   ``robot.pan_step`` rad at ``robot.pan_rate`` steps/s, each logged at its
   time (two events per turn: the steps are computed, not one event each);
@@ -253,50 +253,6 @@ class SimRig:
         n, d = self._quantise(r)
         return n, d, 2.0 * r / self._c
 
-    def _emission(self) -> Generator[simpy.Event, object, Reading]:
-        """One emission: the burst, then the echo, with the counter's N (eqs. 1-3).
-
-        A plain generator run inside the caller's process by :meth:`ping`.
-        The transmitter fires at ``t0`` and its burst lasts ``sensor.burst``
-        (sec. 3-2: 1.5 ms; logged ``burst`` when it ends).  The echo arrives
-        one time of flight ``2 r / c`` after ``t0``; the counter has then
-        counted ``N = floor(TOF / T)`` pulses and the reading is
-        ``d = c T N / 2``.  With no echo (or a range outside ``[range_min,
-        range_max]``) the receiver gives up after the time of flight of
-        ``range_max`` (logged ``silence``).  Returns when both the burst and
-        the echo (or silence) are over.
-        """
-        env = self.env
-        s = self.sensor
-        log = self.log
-        t0 = env.now
-        x, y, h = self._x, self._y, self._h
-        pan, tilt = self.pan.angle, self.tilt.angle
-        log.append(t0, ev.EMIT, pan, tilt)
-        r = self.world.echo(x, y, h + pan - HALF_PI, tilt, rng=self.rng)
-        n = d = None
-        if r is not None and s.range_min <= r <= s.range_max:
-            n, d, tof = self.counter(r)
-            if s.range_min <= d <= s.range_max:
-                end, arrival = ticks(tof), (ev.ECHO, n, d)
-            else:
-                n = d = None
-        if d is None:
-            end, arrival = self._listen, (ev.SILENCE, self._n_max, math.nan)
-        burst = self._burst_t
-        # Nothing acts on the transducer until both are over: one wait, and
-        # the burst's end and the arrival logged each at its own time.
-        yield env.timeout(max(end, burst))
-        if end > burst:
-            log.append(t0 + burst, ev.BURST, s.burst)
-            log.append(t0 + end, *arrival)
-        else:  # an echo from nearer than c * burst / 2 comes back during the burst
-            log.append(t0 + end, *arrival)
-            log.append(t0 + burst, ev.BURST, s.burst)
-        reading = Reading(int(t0), x, y, h, pan, tilt, n, d)  # t0: integer ticks
-        self.readings.append(reading)
-        return reading
-
     # --- the Rig protocol ------------------------------------------------------
 
     def pose(self) -> tuple[float, float, float]:
@@ -327,14 +283,51 @@ class SimRig:
     def ping(self) -> Generator[simpy.Event, object, Reading]:
         """Wait for the ping clock's next tick, emit, wait for the echo.
 
-        Returns the :class:`kit.rig.Reading`.
+        Returns the :class:`kit.rig.Reading`.  The emission, with the
+        counter's N (eqs. 1-3): the transmitter fires at ``t0`` (the tick)
+        and its burst lasts ``sensor.burst`` (sec. 3-2: 1.5 ms; logged
+        ``burst`` when it ends).  The echo arrives one time of flight
+        ``2 r / c`` after ``t0``; the counter has then counted ``N = floor(TOF
+        / T)`` pulses and the reading is ``d = c T N / 2``.  With no echo (or
+        a range outside ``[range_min, range_max]``) the receiver gives up
+        after the time of flight of ``range_max`` (logged ``silence``).
+        Returns when both the burst and the echo (or silence) are over.
         """
-        if self._skipping and self._wake - self._period >= self.env.now:
+        env = self.env
+        if self._skipping and self._wake - self._period >= env.now:
             # Another process pings during a move: the clock ticks again.
-            self._busy_until = int(self.env.now)
+            self._busy_until = int(env.now)
             self._clock_proc.interrupt()
         yield self._tick
-        return (yield from self._emission())
+        s = self.sensor
+        rows = self.log.rows  # (EventLog.append's rows, appended to directly)
+        t0 = env.now
+        x, y, h = self._x, self._y, self._h
+        pan, tilt = self.pan.angle, self.tilt.angle
+        rows.append((t0, ev.EMIT, pan, tilt))
+        r = self.world.echo(x, y, h + pan - HALF_PI, tilt, rng=self.rng)
+        n = d = None
+        if r is not None and s.range_min <= r <= s.range_max:
+            n, d, tof = self.counter(r)
+            if s.range_min <= d <= s.range_max:
+                end, arrival = ticks(tof), (ev.ECHO, n, d)
+            else:
+                n = d = None
+        if d is None:
+            end, arrival = self._listen, (ev.SILENCE, self._n_max, math.nan)
+        burst = self._burst_t
+        # Nothing acts on the transducer until both are over: one wait, and
+        # the burst's end and the arrival logged each at its own time.
+        yield env.timeout(max(end, burst))
+        if end > burst:
+            rows.append((t0 + burst, ev.BURST, s.burst, math.nan))
+            rows.append((t0 + end, *arrival))
+        else:  # an echo from nearer than c * burst / 2 comes back during the burst
+            rows.append((t0 + end, *arrival))
+            rows.append((t0 + burst, ev.BURST, s.burst, math.nan))
+        reading = Reading(int(t0), x, y, h, pan, tilt, n, d)  # t0: integer ticks
+        self.readings.append(reading)
+        return reading
 
     def move(self, distance: float) -> Generator[simpy.Event, object, bool]:
         """Drive straight ahead ``distance`` m at ``speed`` (one event).
