@@ -214,7 +214,8 @@ class SimRig:
         ping: the clock sleeps from one tick to the last tick before then in
         one timeout, and from there it times the next tick as it always does
         (scheduled one period ahead, at that tick), so SimPy orders that tick
-        against the end of the move as before.  A ping from another process
+        against the end of the move as before (a turn of a stepper inside
+        that process likewise, :meth:`_drive`).  A ping from another process
         meanwhile wakes the clock (:meth:`ping`), which then ticks on the
         same period.
         """
@@ -274,8 +275,12 @@ class SimRig:
         tick, after the events already due then (the ping clock's among
         them), as the timeout of 0 is.
         """
-        if motor.steps_to(angle) == 0:
+        n = abs(motor.steps_to(angle))
+        if n == 0:
             return 0
+        # The caller cannot ping before the last step: the clock may sleep
+        # through the turn as through a move (_clock).
+        self._busy_until = int(self.env.now) + motor.dt * n
         steps = yield from motor.run(angle)
         yield self.env.timeout(0)
         return steps
