@@ -370,12 +370,13 @@ def _ping_inputs(
     rs = [r] if pings is None else list(pings)
     if not rs:
         raise ValueError("pings must hold at least one range (or None)")
+    near = [q for q in rs if q is not None and q <= safety]
+    out = np.zeros(n)
+    if not near:  # (most cones: nothing within the safety distance)
+        return out
     eps = grid.eps
     po_theta = _arc_profile(grid.omega, n)  # eq. (9)
-    out = np.zeros(n)
-    for q in rs:
-        if q is None or not q <= safety:
-            continue
+    for q in near:
         rows, cols = grid.arc_cells(x, y, bearing, q, n)
         cx, cy = grid.g2w(cols, rows)
         d = np.hypot(np.asarray(cx) - x, np.asarray(cy) - y)
