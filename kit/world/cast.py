@@ -176,20 +176,17 @@ class Caster:
         m = len(surfaces) if rows is None else len(rows)
         self.rays = rays
         self.both_sides = both_sides
-        # [e_y d_x; w_y d_x; e_x d_y; w_x d_y], (4m, R), each entry one product,
-        # in two broadcast multiplications, [e_y; w_y] d_x and [e_x; w_x] d_y
-        # (w = a - (x, y)).  (A BLAS product of [e_y, w_y, 0, 0] and [0, 0,
-        # e_x, w_x] with [d_x; d_y] gives the same numbers, each a product plus
-        # an exact zero, but zeroes its (4m, R) output twice first.)  Both
-        # columns lie in one buffer, at 0 and 6m, padded so that [w_y; w_x],
-        # 6m apart, is also a plain (2, m) view of it: one subtraction per
-        # call writes both.
+        # cols @ [d_x; d_y] = [e_y d_x; w_y d_x; e_x d_y; w_x d_y], (4m, R), each
+        # entry one product plus an exact zero, in one BLAS call (w = a - (x, y)):
+        # cols is, by columns, [e_y, w_y, 0, 0] and [0, 0, e_x, w_x].  Both
+        # columns lie in one buffer, padded so that [w_y; w_x], 6m apart, is
+        # also a plain (2, m) view of it: one subtraction per call writes both.
         buf = np.zeros(13 * m)
-        self.ey_wy, self.ex_wx = buf[: 2 * m, None], buf[6 * m : 8 * m, None]
+        self.cols = buf[: 8 * m].reshape(2, 4 * m).T
         self.w = buf[m : 13 * m].reshape(2, 6 * m)[:, :m]  # [w_y; w_x]
         self.table = np.empty((len(surfaces.table), m))  # the surfaces: load()
         self.a_yx, self.e_xy = self.table[0:2], self.table[2:4]
-        self.e_y, self.e_x = buf[:m], buf[6 * m : 7 * m]
+        self.e_y, self.e_x = self.cols[:m, 0], self.cols[2 * m : 3 * m, 1]
         self.pos = np.empty((2, 1))  # [y; x] of the sensor
         self.cross = np.empty((2, m))  # [w_y e_x; w_x e_y]
         self.nt = np.empty((m, 1))  # w x e, the numerator of t
@@ -274,8 +271,7 @@ class Caster:
         np.subtract(self.a_yx, self.pos, self.w)
         np.multiply(self.w, self.e_xy, self.cross)
         np.subtract(self.wx_ey, self.wy_ex, self.nt_m)
-        np.multiply(self.ey_wy, self.dx, self.p)
-        np.multiply(self.ex_wx, self.dy, self.q)
+        np.dot(self.cols, self.d, self.pq)
         np.subtract(self.p, self.q, self.b)
         np.greater_equal(denom, D_MIN, ok)
         if self.both_sides:
