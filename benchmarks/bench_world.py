@@ -121,6 +121,11 @@ def run(name, world, n_fans, repeat, sensor):
         return [world.cast(x, y, a)[0] for x, y, a in fans]
 
     def kit_echo():
+        # Each pose read for the first time: the world keeps the ray ranges of
+        # the poses it has read, and a repeat would time the look-up.
+        kept = getattr(world, "_ranges_of", None)
+        if kept:
+            kept.clear()
         return [world.echo(x, y, a[rays // 2]) for x, y, a in fans]
 
     lines = shapely.linestrings(seg)
