@@ -7,6 +7,10 @@ runs instead of 64).  In one run it measures
    update rules): a plain serial loop of ``kit.sim.run`` in this process, then
    ``kit sweep`` with 2 workers (the embedded ``LocalCluster``, its start
    included); runs per minute and their ratio (target: >= 1.7x on 2 cores);
+   beside them the machine's own ceiling: the same runs split between two
+   bare processes (``multiprocessing``, started and warm before the clock
+   starts), each a plain loop of ``kit.sim.run``: no Dask, no cluster start,
+   no table, no figures, so no sweep engine can beat its ratio here;
 2. the engine's own cost per run (submitting the task, sending the job and the
    row, writing the row to results.csv with its fsync): ``kit sweep``'s
    machinery on 200 jobs that do nothing but return a row of the same size, on
@@ -62,6 +66,42 @@ def serial(sweep) -> tuple[float, float]:
     for run in sweep.runs:
         sim.run(ks.from_dict(run.raw, run.scenario), seed=run.seed)
     return time.perf_counter() - t0, time.process_time() - c0
+
+
+def _start() -> None:
+    """A bare process set up as Dask's nanny sets up a worker (threaded
+    libraries on one thread), its kit imported as :func:`serial`'s is."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"  # before NumPy is imported
+    from kit import scenario, sim  # noqa: F401
+
+
+def _warm(_) -> None:
+    time.sleep(0.3)  # long enough for each process to take one
+
+
+def _loop(jobs) -> float:
+    """CPU seconds of a plain loop of kit.sim.run over ``jobs`` in this process."""
+    from kit import scenario as ks
+    from kit import sim
+
+    c0 = time.process_time()
+    for raw, name, seed in jobs:
+        sim.run(ks.from_dict(raw, name), seed=seed)
+    return time.process_time() - c0
+
+
+def ceiling(sweep, processes: int = 2) -> tuple[float, float]:
+    """Wall seconds of the sweep's runs split between ``processes`` bare
+    processes (every other run to each), and their CPU seconds in all."""
+    import multiprocessing as mp
+
+    jobs = [(run.raw, run.scenario, run.seed) for run in sweep.runs]
+    with mp.get_context("spawn").Pool(processes, _start) as pool:
+        pool.map(_warm, range(processes), chunksize=1)
+        t0 = time.perf_counter()
+        cpu = pool.map(_loop, [jobs[i::processes] for i in range(processes)], 1)
+        return time.perf_counter() - t0, sum(cpu)
 
 
 def on_dask(path: Path, out: Path, workers: int) -> tuple[float, float]:
@@ -147,6 +187,7 @@ def main(argv=None) -> int:
         n = len(sweep.runs)
         t_serial, cpu_serial = serial(sweep)
         t_dask, t_runs = on_dask(path, folder / "out", 2)
+        t_bare, cpu_bare = ceiling(sweep)
         load = os.getloadavg()[0]
         from kit.sweep.table import read
 
@@ -169,8 +210,19 @@ def main(argv=None) -> int:
             f"{t_serial / t_runs:.2f} x"
         )
         print(
+            f"   the machine's ceiling: two bare processes, half the runs each "
+            f"{t_bare:.1f} s: {t_serial / t_bare:.2f} x"
+        )
+        fixed = t_dask - t_runs
+        print(
+            f"   that ceiling with kit sweep's fixed costs ({fixed:.1f} s: imports, "
+            f"spec, cluster start and close, table, figures) added: "
+            f"{t_serial / (t_bare + fixed):.2f} x"
+        )
+        print(
             f"   CPU per run: serial {cpu_serial / n:.3f} s, on the workers "
-            f"{cpu_dask / n:.3f} s (the work of a run, whatever the load)"
+            f"{cpu_dask / n:.3f} s, in the bare processes {cpu_bare / n:.3f} s "
+            "(the work of a run, whatever the load)"
         )
         per = engine_overhead(200, folder)
         print("\n2. the engine's cost per run (200 jobs doing nothing, 1 worker)")
