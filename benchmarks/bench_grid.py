@@ -4,7 +4,9 @@ Run with ``.venv/bin/python benchmarks/bench_grid.py`` (``--quick`` for a short
 run).  Side by side in one run, it measures
 
 1. ``OccupancyGrid.integrate`` against :func:`loop_integrate`, a tight per-cell
-   Python loop with the same arithmetic written out (target: >= 100x);
+   Python loop with the same arithmetic written out (target: >= 100x), and
+   ``integrate``'s fixed price, that of 0.5 m readings of a few cells: the
+   loop's time over it is the ratio's bound were the cells free;
 2. readings per second into the paper's 75 x 45 grid (cell 0.19812 m) with 8 m
    readings, one ``integrate`` call per reading and by ``integrate_many``
    (target: >= 10,000 readings/s on one core);
@@ -203,6 +205,15 @@ def main(argv=None):
     print(f"   integrate   {t_fast * 1e6:9.1f} us per reading")
     print(f"   ratio       {t_loop / t_fast:9.0f} x  (target >= 100 x)")
     print(f"   same map: states equal {same}, largest |p difference| {diff:.1e}")
+    # The price of a reading whatever its cells: short readings of a few cells.
+    few = readings(n_loop, rng, r=0.5)
+    t_few = best_time(small, one_by_one(*few), 20 * repeats) / n_loop
+    n_few = cells_per_reading(small, *few)
+    print(
+        f"   integrate of 0.5 m readings ({n_few:.0f} cells each) "
+        f"{t_few * 1e6:.1f} us: were the cells free, the ratio would be "
+        f"{t_loop / t_few:.0f} x"
+    )
 
     # 2. readings per second into the 75 x 45 grid.
     xs, ys, bs, rs = readings(n_many, rng)
