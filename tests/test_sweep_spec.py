@@ -284,7 +284,7 @@ def test_a_combination_that_fails_together_is_named(tmp_path):
         ),
         (
             f"scenario: {TINY}\naxes: {{model.omega: [20, 20.0]}}\n",
-            "gives the same tiny_room scenario",
+            "axes.model.omega[1]: 20.0 is listed twice (also axes.model.omega[0])",
         ),
         (
             f"scenario: {TINY}\nvariants: {{a: {{}}, b: {{model.update: bayes}}}}\n",
@@ -375,3 +375,142 @@ def test_kit_sweep_check_counts_the_runs_and_runs_nothing(
         "8 runs (1 scenario(s), 4 settings, 2 seed(s)); every override checked" in out
     )
     assert list(tmp_path.iterdir()) == []  # no runs/ folder
+
+
+# --- hostile sweep files: refused at a cost bounded by the file, not its product ---
+
+
+@pytest.fixture
+def builds(monkeypatch):
+    """How many scenarios the sweep check builds (each a whole scenario check)."""
+    from kit.sweep import paths
+
+    count = [0]
+    real = paths.ks.from_dict
+
+    def counted(*args, **kwargs):
+        count[0] += 1
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(paths.ks, "from_dict", counted)
+    return count
+
+
+def test_an_axis_listing_one_value_ten_thousand_times_is_one_problem(tmp_path, builds):
+    msg = problem(
+        tmp_path, f"scenario: {TINY}\naxes:\n  model.omega: {[20] * 10_000}\n"
+    )
+    assert msg.endswith(
+        "sweep.yaml:3: axes.model.omega[1]: 20 is listed twice "
+        "(also axes.model.omega[0]); 9999 steps repeat an earlier one"
+    )
+    assert "\n" not in msg  # one problem, one line
+    # the baseline, with set: (empty), and the value alone, its one setting
+    assert builds[0] == 3
+
+
+def test_a_zip_group_and_a_range_that_repeat_a_step_are_named(tmp_path):
+    msg = problem(
+        tmp_path,
+        f"""
+        scenario: {TINY}
+        zip:
+          - {{model.omega: [20, 30, 20], model.eps: [0.2, 0.3, 0.2]}}
+        axes:
+          model.k: {{from: 0, to: 1.0e-12, step: 1.0e-14}}
+        """,
+    )
+    assert (
+        "zip[0].model.omega[2]: model.omega=20, model.eps=0.2 is listed twice "
+        "(also zip[0].model.omega[0])" in msg
+    )
+    # 101 steps of 1e-14 rounded to 12 decimals: 0.0 and 1e-12 only
+    assert "axes.model.k: 0.0 is listed twice (in the range); 99 steps repeat" in msg
+
+
+def test_ten_thousand_bad_values_are_refused_without_building_them(tmp_path, builds):
+    values = [f"x{i}" for i in range(10_000)]
+    msg = problem(tmp_path, f"scenario: {TINY}\naxes:\n  model.omega: {values}\n")
+    assert "10000 problems" in msg
+    assert (
+        "axes.model.omega[9999]: 'x9999': tiny_room: model.omega: must be a number, "
+        "got a string ('x9999')" in msg
+    )
+    # the baseline and with set: (empty): every value failed by its row alone
+    assert builds[0] == 2
+
+
+def test_a_bad_value_alone_reads_the_same_by_its_row_as_by_the_whole_check():
+    """The cheap check of one value (its row of the table) refuses exactly what
+    checking the whole scenario refuses, in the same words."""
+    from hypothesis import given
+    from hypothesis import strategies as st
+
+    from kit.sweep.spec import _try
+    from kit.sweep.values import BY_ROW, PLAIN, alone
+
+    rows = [f for f in ks.FIELDS if f.section in BY_ROW and f.kind in PLAIN]
+    raw = {"grid": {"cols": 20, "rows": 15, "cell": 0.2}}
+    values = st.one_of(
+        st.none(),
+        st.booleans(),
+        st.integers(),
+        st.floats(),
+        st.text(max_size=300),
+        st.sampled_from(["bayes", "logodds", "cone", "map", "nn1", "rule", "20"]),
+        st.lists(st.integers(), max_size=2),
+    )
+
+    assert alone("model.omega", "x", "room") == (
+        "'x': room: model.omega: must be a number, got a string ('x')"
+    )
+    assert alone("model.omega", 25, "room") is None  # fine by its row: checked whole
+
+    @given(st.sampled_from(rows), values)
+    def agree(f, v):
+        full: list[str] = []
+        _try(full, "x", raw, {f.path: v}, "room", one={f.path: v})
+        cheap = alone(f.path, v, "room")
+        if cheap is not None:
+            assert full == [cheap]
+
+    agree()
+
+
+def test_a_sweep_whose_every_setting_fails_stops_after_max_failed(tmp_path, builds):
+    # Each value is fine alone; every step is too long for every safety distance.
+    steps = [round(1.5 + 0.004 * i, 3) for i in range(300)]
+    safeties = [round(1.1 + 0.001 * i, 3) for i in range(300)]
+    msg = problem(
+        tmp_path,
+        f"scenario: {TINY}\naxes:\n  robot.step: {steps}\n  robot.safety: {safeties}\n",
+    )
+    assert f"{spec.MAX_FAILED + 1} problems" in msg
+    assert f"stopped after {spec.MAX_FAILED} that fail" in msg
+    # the baseline, with set:, each value alone, then MAX_FAILED settings
+    assert builds[0] == 2 + 600 + spec.MAX_FAILED  # not the 90,000 settings
+
+
+def test_a_seed_listed_again_at_the_end_of_a_long_list_is_named(tmp_path):
+    seeds = list(range(9_999)) + [9_998]
+    assert "seed 9998 is listed twice" in problem(
+        tmp_path, f"scenario: {TINY}\nseeds: {seeds}\n"
+    )
+
+
+def test_checking_a_sweep_runs_no_code_of_a_world_module(tmp_path, monkeypatch):
+    """Like ``kit validate``, ``kit sweep --check`` imports no world module: its
+    runs do (each worker builds the world of its run)."""
+    (tmp_path / "noisy_world.py").write_text(
+        "import pathlib\npathlib.Path('IMPORTED').write_text('yes')\n"
+        "from kit.world import PolygonWorld as World\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "room.yaml").write_text(
+        "world: noisy_world:World\ngrid: {cols: 20, rows: 15}\n"
+        "robot: {scans: [{start: [4, 4]}]}\n"
+    )
+    write(tmp_path, "scenario: room.yaml\naxes: {model.omega: [20, 30]}\n")
+    assert main(["sweep", str(tmp_path / "sweep.yaml"), "--check"]) == 0
+    assert not (tmp_path / "IMPORTED").exists()

@@ -90,7 +90,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--check",
         action="store_true",
-        help="check the sweep file and count its runs; run nothing",
+        help="check the sweep file and count its runs; run nothing (and import "
+        "no world module: the runs do)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)

@@ -91,10 +91,14 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     return scenario
 
 
-def from_dict(data: object, source: str = "<dict>") -> Scenario:
+def from_dict(
+    data: object, source: str = "<dict>", build_world: bool = True
+) -> Scenario:
     """Check and build a scenario from an already-parsed mapping.
 
     ``source`` names it in messages.  Raises :class:`KitError` like :func:`load`.
+    ``build_world=False`` checks it as :func:`validate` does: its world is not
+    built (None), and a world named by a dotted path is not imported.
     """
     from kit.scenario.build import Builder
     from kit.scenario.values import describe
@@ -104,7 +108,7 @@ def from_dict(data: object, source: str = "<dict>") -> Scenario:
             f"{source}: a scenario must be a mapping of sections "
             f"(name:, grid:, room:, ...), got {describe(data)}"
         )
-    return Builder(source, {}, "unnamed").build(data)
+    return Builder(source, {}, "unnamed", build_world).build(data)
 
 
 def validate(path: str | os.PathLike[str]) -> list[str]:

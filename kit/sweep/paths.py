@@ -15,7 +15,15 @@ from typing import Any
 from kit import scenario as ks
 from kit.scenario.values import Plain, set_path, steps_of
 
-__all__ = ["apply", "lookup", "resolve", "scenario_hash", "steps_of"]
+__all__ = [
+    "apply",
+    "lookup",
+    "overridden",
+    "resolve",
+    "scenario_hash",
+    "steps_of",
+    "value_key",
+]
 
 
 #: A copy of a scenario mapping with one field path set: the scenario's one
@@ -48,13 +56,22 @@ def resolve(
     scenario)``, the resolved raw mapping and the :class:`kit.scenario.Scenario`
     that :func:`kit.scenario.from_dict` builds from it, or raises
     :class:`KitError` with the scenario checker's messages (each
-    ``"<source>: <field>: <problem>"``).
+    ``"<source>: <field>: <problem>"``).  It checks as ``kit validate`` does:
+    the world is not built, so checking a sweep runs no code of a world named
+    by a dotted path (its runs import it).
     """
+    mapping = overridden(raw, overrides)
+    return mapping, ks.from_dict(mapping, source=source, build_world=False)
+
+
+def overridden(raw: dict[str, Any], overrides: dict[str, Plain]) -> dict[str, Any]:
+    """``raw`` with ``overrides`` applied, unchecked (an override that leaves a
+    field as it is leaves the mapping as it is: the same content hash)."""
     mapping = raw
     for path, value in overrides.items():
-        if not _same(lookup(mapping, path, _UNSET), value):  # no-ops leave it as is
+        if not _same(lookup(mapping, path, _UNSET), value):
             mapping = apply(mapping, path, value)
-    return mapping, ks.from_dict(mapping, source=source)
+    return mapping
 
 
 _UNSET = object()
@@ -76,8 +93,18 @@ def scenario_hash(mapping: dict[str, Any]) -> str:
     >>> scenario_hash({"a": 1, "b": [1.5]}) == scenario_hash({"b": [1.5], "a": 1})
     True
     """
-    text = json.dumps(_canonical(mapping), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return hashlib.sha256(value_key(mapping).encode()).hexdigest()[:16]
+
+
+def value_key(value: object) -> str:
+    """A value as :func:`scenario_hash` sees it: equal keys, the same setting.
+
+    Examples
+    --------
+    >>> value_key(20) == value_key(20.0), value_key(True) == value_key(1)
+    (True, False)
+    """
+    return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"))
 
 
 def _canonical(value: object) -> Plain:

@@ -30,7 +30,10 @@ file's units.  The runs are every scenario x variant x combination of the axes
 Every override is checked by :func:`resolve`: it is applied to the scenario's
 raw mapping and the whole resulting scenario is validated by
 :func:`kit.scenario.from_dict`.  Each value is first tried alone (so that a bad
-value names its own line), then each combination of a run.  Field paths on
+value names its own line; a value its row of the table refuses builds no
+scenario), then each combination of a run.  The cost stays bounded by the
+file: a step listed again is one problem, and a scenario's check stops after
+:data:`MAX_FAILED` failing settings.  Field paths on
 a scenario's mapping (:func:`apply`, :func:`resolve`, :func:`scenario_hash`)
 are :mod:`kit.sweep.paths`; seeds and axis values (:func:`seeds_of`,
 :func:`values_of`) are :mod:`kit.sweep.values`.
@@ -53,9 +56,17 @@ from tqdm import tqdm
 from kit import scenario as ks
 from kit.errors import KitError
 from kit.scenario.values import describe
-from kit.sweep.paths import apply, lookup, resolve, scenario_hash, steps_of
+from kit.sweep.paths import (
+    apply,
+    lookup,
+    overridden,
+    resolve,
+    scenario_hash,
+    steps_of,
+    value_key,
+)
 from kit.sweep.reader import MAX_FILE_BYTES, Problems, read
-from kit.sweep.values import seeds_of, values_of
+from kit.sweep.values import alone, distinct, seeds_of, values_of
 
 __all__ = [
     "Run",
@@ -68,11 +79,15 @@ __all__ = [
     "seeds_of",
     "values_of",
     "MAX_RUNS",
+    "MAX_FAILED",
     "MAX_FILE_BYTES",
 ]
 
 #: Most runs in one sweep (scenarios x variants x combinations x seeds).
 MAX_RUNS = 100_000
+#: Settings of one scenario that may fail before its check stops (the rest
+#: would fail alike; the cost of refusing a file stays bounded).
+MAX_FAILED = 50
 #: The outputs a sweep can keep (``metrics`` always).
 KEEP = ("metrics", "map.npz")
 #: The fields of a sweep file.
@@ -229,31 +244,49 @@ def load(path: str | os.PathLike[str], progress: bool = False) -> Sweep:
                 single += [(w, {p: v}) for p, v, w in zip(paths, vs, ws, strict=True)]
         for name, ov in variants.items():
             single += [(f"variants.{name}.{p}", {p: v}) for p, v in ov.items()]
-        for where_v, ov in single:
-            bad |= _try(problems, where_v, raw, {**fixed, **ov}, label, one=ov) is None
-        if bad:
-            continue
-        seen: dict[str, str] = {}
         settings = max(len(variants), 1) * len(combos)
         bar = tqdm(
-            total=settings,
-            desc=f"checking the settings of {label}",
-            unit="setting",
-            disable=not progress or settings < 20,
+            total=len(single) + settings,
+            desc=f"checking the values, then the settings, of {label}",
+            unit="check",
+            disable=not progress or len(single) + settings < 20,
             leave=False,
             file=sys.stderr,
         )
+        tried: dict[tuple[str, str], str | None] = {}  # (path, value) -> problem
+        valid: dict[str, dict] = {}  # the scenarios checked whole and found valid
+        for where_v, ov in single:
+            bar.update(1)
+            ((p, v),) = ov.items()
+            pv = (p, value_key(v))
+            if pv not in tried:
+                tried[pv] = alone(p, v, label)
+                if tried[pv] is None:
+                    found: list[str] = []
+                    over = {**fixed, **ov}
+                    mapping = _try(found, where_v, raw, over, label, one=ov)
+                    tried[pv] = found[0] if found else None
+                    if mapping is not None:  # a setting of its own when alone
+                        valid[scenario_hash(mapping)] = mapping
+            if (text := tried[pv]) is not None:
+                problems.add(where_v, text)
+                bad = True
+        if bad:
+            bar.close()
+            continue
+        seen: dict[str, str] = {}
+        failed = 0
         for vname, ov in (variants or {"": {}}).items():
             for combo in combos:
+                if failed >= MAX_FAILED:  # a sweep that fails all over: enough said
+                    break
                 bar.update(1)
                 over = {**fixed, **{p: v for p, (v, _) in combo.items()}, **ov}
                 at = [w for _, w in combo.values()] or [where]
                 if vname:
                     at = [f"variants.{vname}", *at]
-                mapping = _try(problems, at[0], raw, over, label, together=over)
-                if mapping is None:
-                    continue
-                h = scenario_hash(mapping)
+                # The same scenario twice is found before it is checked again.
+                h = scenario_hash(overridden(raw, over))
                 desc = (
                     ", ".join(f"{p}={v!r}" for p, v in over.items()) or "the baseline"
                 )
@@ -262,14 +295,27 @@ def load(path: str | os.PathLike[str], progress: bool = False) -> Sweep:
                         at[0],
                         f"{desc} gives the same {label} scenario as {seen[h]}",
                     )
+                    failed += 1
                     continue
                 seen[h] = desc
+                mapping = valid.get(h) or _try(
+                    problems, at[0], raw, over, label, together=over
+                )
+                if mapping is None:
+                    failed += 1
+                    continue
                 params = {"variant": vname} if variants else {}
                 for col in columns[1 if variants else 0 :]:
                     params[col] = over[col] if col in over else lookup(mapping, col)
                 for s in seeds or [int(mapping.get("seed") or 0)]:
                     runs.append(Run(label, s, params, mapping, h))
         bar.close()
+        if failed >= MAX_FAILED:
+            problems.add(
+                where,
+                f"checking {label}'s settings stopped after {MAX_FAILED} that fail "
+                "(kit.sweep.spec.MAX_FAILED): mend these and check again",
+            )
     problems.raise_if_any()
     return Sweep(
         path=path,
@@ -299,7 +345,11 @@ def _try(problems, where, raw, overrides, label, together=None, one=None):
         elif together and len(together) > 1:
             desc = ", ".join(f"{p}={v!r}" for p, v in together.items())
             text = f"{desc} together: {text}"
-        problems.add(where, text.replace("\n", "\n    "))
+        text = text.replace("\n", "\n    ")
+        if isinstance(problems, list):  # collected for the caller to place
+            problems.append(text)
+        else:
+            problems.add(where, text)
         return None
 
 
@@ -377,7 +427,8 @@ def _axes(problems: Problems, data: dict[str, Any]) -> list[Axis]:
                 f"{where}[{i}]" if isinstance(spec, list) else where
                 for i in range(len(values))
             ]
-            out.append(([p], [(v,) for v in values], [(w,) for w in ws]))
+            steps = distinct(problems, [p], [(v,) for v in values], [(w,) for w in ws])
+            out.append(([p], *steps))
     groups = data.get("zip")
     if groups is not None and not isinstance(groups, list):
         problems.add(
@@ -414,7 +465,8 @@ def _axes(problems: Problems, data: dict[str, Any]) -> list[Axis]:
         wheres = [
             tuple(f"{where}.{p}[{i}]" for p in paths) for i in range(len(columns[0]))
         ]
-        out.append((paths, list(zip(*columns, strict=True)), wheres))
+        steps = list(zip(*columns, strict=True))
+        out.append((paths, *distinct(problems, paths, steps, wheres)))
     seen = set()
     for paths, _, wheres in out:
         for p, w in zip(paths, wheres[0], strict=True):

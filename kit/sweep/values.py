@@ -1,4 +1,5 @@
-"""The values of a sweep file: seeds and the values of an axis.
+"""The values of a sweep file: seeds, the values of an axis (without
+repeats: :func:`distinct`), and a value's check by its row alone (:func:`alone`).
 
 Examples
 --------
@@ -14,9 +15,11 @@ import math
 import re
 
 from kit.errors import KitError
-from kit.scenario.values import Plain, describe
+from kit.scenario.fields import FIELD
+from kit.scenario.values import Plain, check, describe
+from kit.sweep.paths import value_key
 
-__all__ = ["seeds_of", "values_of", "MAX_VALUES"]
+__all__ = ["seeds_of", "values_of", "alone", "distinct", "MAX_VALUES"]
 
 #: Most values of one axis or seeds.
 MAX_VALUES = 10_000
@@ -56,9 +59,11 @@ def seeds_of(value: object, path: str) -> list[int]:
     for i, s in enumerate(value):
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
             raise KitError(f"{path}[{i}]: a seed is an integer >= 0, got {s!r}")
-    if len(set(value)) != len(value):
-        dup = next(s for s in value if value.count(s) > 1)
-        raise KitError(f"{path}: seed {dup} is listed twice")
+    seen: set[int] = set()
+    for s in value:  # (one pass: a list.count per seed is quadratic)
+        if s in seen:
+            raise KitError(f"{path}: seed {s} is listed twice")
+        seen.add(s)
     return list(value)
 
 
@@ -125,3 +130,52 @@ def values_of(value: object, path: str) -> list[Plain]:
     if len(value) > MAX_VALUES:
         raise KitError(f"{path}: has {len(value)} values; at most {MAX_VALUES}")
     return list(value)
+
+
+#: The scenario sections whose plain fields the builder checks by their row of
+#: the table alone (:meth:`kit.scenario.build.Builder.section`).
+BY_ROW = ("", "grid", "sensor", "model", "robot")
+#: The kinds of field whose row's check (:func:`kit.scenario.values.check`) is
+#: the builder's whole check of a value.
+PLAIN = ("int", "float", "bool", "str", "choice")
+
+
+def alone(path: str, value: object, label: str) -> str | None:
+    """The problem of ``path: value`` by its row of the table alone, worded as
+    the scenario checker words it, or None (then the whole scenario is
+    checked): a bad value is refused without building a scenario."""
+    f = FIELD.get(path)
+    if f is None or f.kind not in PLAIN or f.section not in BY_ROW or value is None:
+        return None
+    _, problem = check(f, value)
+    return None if problem is None else f"{value!r}: {label}: {path}: {problem}"
+
+
+def distinct(problems, paths, steps, wheres):
+    """The steps of an axis (or zip group) without repeats, and their fields.
+
+    A step listed again (``20`` and ``20.0`` are the same) is one problem of
+    the axis, named at its first repeat; the repeats are dropped, so that
+    nothing is checked or reported twice."""
+    first: dict[str, str] = {}
+    keep, repeats = [], []
+    for step, ws in zip(steps, wheres, strict=True):
+        key = value_key(list(step))
+        if key in first:
+            repeats.append((step, ws[0], first[key]))
+        else:
+            first[key] = ws[0]
+            keep.append((step, ws))
+    if repeats:
+        step, here, there = repeats[0]
+        pairs = zip(paths, step, strict=True)
+        desc = (
+            repr(step[0])
+            if len(step) == 1
+            else ", ".join(f"{p}={v!r}" for p, v in pairs)
+        )
+        also = "in the range" if here == there else f"also {there}"
+        n = len(repeats)
+        more = f"; {n} steps repeat an earlier one" if n > 1 else ""
+        problems.add(here, f"{desc} is listed twice ({also}){more}")
+    return [step for step, _ in keep], [ws for _, ws in keep]
