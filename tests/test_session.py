@@ -49,6 +49,10 @@ FORGED = [
      '"tilt": 0, "counts": "1", "range": 1}', "counts must be None or a whole"),
     ('{"type": "reading", "t": 5, "x": 1, "y": 1, "heading": 0, "pan": 0, '
      '"tilt": 0, "counts": 1, "range": -1}', "range must be None or a finite"),
+    ('{"type": "reading", "t": 5, "x": 1, "y": 1, "heading": 0, "pan": 0, '
+     '"tilt": 0, "counts": null, "range": -0.0}', "both None (no echo) or both"),
+    ('{"type": "reading", "t": 5, "x": 1, "y": 1, "heading": 0, "pan": 0, '
+     '"tilt": 0, "counts": 90, "range": null}', "both None (no echo) or both"),
     ("[" * 100_000 + "]" * 100_000, "bad record"),
     ('{"t": 1' + "1" * 5000 + "}", "bad record"),
     ("\xff garbage", "bad record"),
@@ -115,6 +119,17 @@ def test_kit_replay_never_gives_a_traceback(tmp_path_factory, junk):
     except SystemExit as err:  # pragma: no cover - would be a bug
         raise AssertionError(err) from None
     assert status == 2  # no header in junk
+
+
+def test_kit_replay_of_an_echo_without_its_count_gives_no_traceback(session, tmp_path):
+    """A reading whose range has no counter value (or the other way round) is
+    not a reading any rig makes: skipped with a warning, the rest replayed."""
+    lines, result = session
+    forged = json.loads(lines[3])
+    forged.update(counts=None, range=0.5)
+    path = _write(tmp_path, [*lines[:3], json.dumps(forged), *lines[4:]])
+    assert main(["replay", str(path), "--out", str(tmp_path / "o")]) == 0
+    assert (tmp_path / "o" / "events.csv").exists()
 
 
 def test_check_reading_keeps_a_good_reading(session):

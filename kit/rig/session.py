@@ -148,8 +148,8 @@ def check_reading(rec: dict) -> Reading:
     """The :class:`Reading` of a ``reading`` record, every field checked:
     ``t`` a whole number of microseconds >= 0; ``x, y, heading, pan, tilt``
     finite (within +-1e9); ``counts`` None or a whole number >= 0; ``range``
-    None or a finite number of metres >= 0.  Raises ValueError saying which
-    field is wrong.
+    None or a finite number of metres >= 0, None exactly when ``counts`` is.
+    Raises ValueError saying which field is wrong.
 
     Examples
     --------
@@ -176,6 +176,11 @@ def check_reading(rec: dict) -> Reading:
         )
     if r is not None and not _finite(r, 0):
         raise ValueError(f"range must be None or a finite number >= 0, got {_shown(r)}")
+    if (counts is None) != (r is None):  # every rig sets both or neither
+        raise ValueError(
+            "counts and range are both None (no echo) or both set, got counts "
+            f"{_shown(counts)} and range {_shown(r)}"
+        )
     x, y, heading, pan, tilt = (
         float(rec[k]) for k in ("x", "y", "heading", "pan", "tilt")
     )
