@@ -7,7 +7,7 @@ equations on every reading, where NumPy's checks on a scalar would cost more
 than the arithmetic) and turn a 0-d result back into a Python float.
 :func:`number`, :func:`count` and :func:`flag` check the scalar parameters
 of :class:`kit.grid.OccupancyGrid` and its methods, whose messages show the
-value as given.
+value as given, cut short by :func:`show` (every message of the kit does).
 
 Examples
 --------
@@ -22,6 +22,7 @@ ValueError: x must be > 0, got [1. 0.]
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable
 from typing import Any, TypeAlias
 
@@ -84,6 +85,22 @@ def result(x: ArrayLike) -> Any:
     return float(x) if x.ndim == 0 and x.dtype.kind == "f" else x
 
 
+_repr = reprlib.Repr()
+_repr.maxstring = _repr.maxother = 40
+_repr.maxlist = _repr.maxdict = _repr.maxtuple = 4
+_repr.maxlevel = 3
+
+
+def show(value: object) -> str:
+    """``repr(value)``, cut to about 60 characters, control characters escaped.
+
+    >>> show(10**400)
+    '100000000000000000...0000000000000000000'
+    """
+    text = _repr.repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def number(
     name: str,
     value: Any,
@@ -103,18 +120,20 @@ def number(
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+        raise ValueError(f"{name} must be a number, got {show(value)}") from None
+    except OverflowError:  # an integer beyond float range
+        x = math.inf
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be finite, got {show(value)}")
     if ok is not None and not ok(x):
-        raise ValueError(f"{name} must be {expected}, got {value!r}")
+        raise ValueError(f"{name} must be {expected}, got {show(value)}")
     return x
 
 
 def flag(name: str, value: object) -> bool:
     """``value`` checked to be a bool (NumPy's included)."""
     if not isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
+        raise ValueError(f"{name} must be True or False, got {show(value)}")
     return bool(value)
 
 
@@ -125,5 +144,5 @@ def count(name: str, value: Any) -> int:
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+        raise ValueError(f"{name} must be a whole number >= 1, got {show(value)}")
     return int(value)

@@ -96,6 +96,10 @@ def test_a_forged_header_grid_is_refused_before_anything_is_allocated(
     path = _write(tmp_path, [json.dumps({**header, "model": {"k": 7}})])
     with pytest.raises(KitError, match="no usable grid/model"):
         replay(path)
+    # an integer beyond float range, as JSON allows (up to 4300 digits)
+    path = _write(tmp_path, [json.dumps({**header, "model": {"eps": 10**400}})])
+    with pytest.raises(KitError, match=r"no usable grid/model \('eps must be finit"):
+        replay(path)
 
 
 def test_only_a_regular_file_is_read_as_a_log(tmp_path):

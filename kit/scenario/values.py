@@ -22,11 +22,11 @@ import copy
 import difflib
 import math
 import re
-import reprlib
 from collections.abc import Mapping
 from typing import Any
 
 from kit.errors import KitError
+from kit.params import show
 from kit.scenario.fields import FIELD, MAX_MAGNITUDE, MAX_TEXT, Field, bounds
 
 __all__ = [
@@ -46,11 +46,6 @@ __all__ = [
 #: dotted override: what :func:`check` narrows to the kind of its field.
 Plain = Any
 
-_repr = reprlib.Repr()
-_repr.maxstring = _repr.maxother = 40
-_repr.maxlist = _repr.maxdict = _repr.maxtuple = 4
-_repr.maxlevel = 3
-
 
 class Bad:
     """A YAML scalar that is no plain value (``!!int abc``, 5000 digits)."""
@@ -60,12 +55,6 @@ class Bad:
 
     def __repr__(self) -> str:
         return self.what
-
-
-def show(value: object) -> str:
-    """``repr(value)``, cut to about 60 characters, control characters escaped."""
-    text = _repr.repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def text(value: object, n: int = 200) -> str:
