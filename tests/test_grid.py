@@ -86,6 +86,8 @@ def test_defaults_are_the_papers_and_eps_is_one_cell():
         ({"omega": math.pi}, "omega"),
         ({"eps": 0.0}, "eps"),
         ({"eps": -0.2}, "eps"),
+        ({"eps": 10**400}, "eps"),  # beyond float range: not finite
+        ({"cell": 10**400}, "cell"),
         ({"rmin": -0.01}, "rmin"),
         ({"rmax": 0.005}, "rmax"),
         ({"k": 1.0}, "k"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -94,11 +95,25 @@ def test_a_forged_header_grid_is_refused_before_anything_is_allocated(
     with pytest.raises(KitError, match="model is not a mapping of plain values"):
         replay(path)
     path = _write(tmp_path, [json.dumps({**header, "model": {"k": 7}})])
+    with pytest.raises(KitError, match=re.escape("header model.k: must be in (0, 1)")):
+        replay(path)
+    path = _write(tmp_path, [json.dumps({**header, "model": {"kk": 7}})])
     with pytest.raises(KitError, match="no usable grid/model"):
         replay(path)
+    # each model value within its row's limits, in SI units
+    for model, phrase in [
+        ({"eps": "1e308"}, "model.eps: must be a number"),
+        ({"eps": 1e308}, "model.eps: must be in [0.001, 10] m"),
+        ({"omega": 3.0}, "model.omega: must be in [0.0174533, 2.0944] rad"),
+        ({"update": "guess"}, "model.update: must be one of bayes, logodds"),
+        ({"rmax": 1e9}, "model.rmax: must be in [0.01, 50] m"),
+    ]:
+        path = _write(tmp_path, [json.dumps({**header, "model": model})])
+        with pytest.raises(KitError, match=re.escape(phrase)):
+            replay(path)
     # an integer beyond float range, as JSON allows (up to 4300 digits)
     path = _write(tmp_path, [json.dumps({**header, "model": {"eps": 10**400}})])
-    with pytest.raises(KitError, match=r"no usable grid/model \('eps must be finit"):
+    with pytest.raises(KitError, match="header model.eps: must be a number of at most"):
         replay(path)
 
 

@@ -23,7 +23,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -132,6 +132,8 @@ MAX_SESSION_BYTES = 50_000_000
 #: Longest line of a session log, bytes.
 MAX_LINE_BYTES = 100_000
 _MODEL_VALUE = (str, bool, int, float, type(None))
+#: The rows of the scenario table for the model's keys not named model.KEY.
+_MODEL_ROW = {"rmin": "sensor.range_min", "rmax": "sensor.range_max"}
 
 
 def _finite(value, lo=-1e9, hi=1e9) -> bool:
@@ -207,7 +209,8 @@ def check_header(rec: dict, where: str) -> dict:
 
 def check_grid(rec: dict, where: str) -> None:
     """Check the header's grid against the scenarios' limits (before anything
-    is allocated) and its model is a mapping of plain values; KitError if not."""
+    is allocated), and its model: a mapping of plain values, each within its
+    row's limits in the table (in SI units); KitError if not."""
     from kit.scenario import fields as kf
     from kit.scenario.values import check
 
@@ -230,6 +233,16 @@ def check_grid(rec: dict, where: str) -> None:
         isinstance(k, str) and isinstance(v, _MODEL_VALUE) for k, v in model.items()
     ):
         raise KitError(f"{where}: the header's model is not a mapping of plain values")
+    for key, value in model.items():  # in SI units: the table's limits converted
+        f = kf.FIELD.get(_MODEL_ROW.get(key, f"model.{key}"))
+        if f is None or value is None:
+            continue  # (a key the grid does not take: it refuses it)
+        if f.si:
+            lo, hi = (None if b is None else kf.to_si(f, b) for b in (f.lo, f.hi))
+            f = replace(f, lo=lo, hi=hi, unit=f.si)
+        _, problem = check(f, value, False)
+        if problem:
+            raise KitError(f"{where}: header model.{key}: {problem}")
 
 
 def read_session(
