@@ -89,6 +89,9 @@ _repr = reprlib.Repr()
 _repr.maxstring = _repr.maxother = 40
 _repr.maxlist = _repr.maxdict = _repr.maxtuple = 4
 _repr.maxlevel = 3
+#: Bits of the integers too long to write (Python refuses str() of an integer
+#: beyond 4300 digits; 13,000 bits are about 3,900).
+LONG_BITS = 13_000
 
 
 def show(value: object) -> str:
@@ -97,6 +100,8 @@ def show(value: object) -> str:
     >>> show(10**400)
     '100000000000000000...0000000000000000000'
     """
+    if isinstance(value, int) and value.bit_length() >= LONG_BITS:
+        return "an integer of over 3900 digits"  # (repr() would raise)
     text = _repr.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 

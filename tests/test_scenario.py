@@ -948,7 +948,9 @@ def test_a_dotted_override_is_checked_by_the_same_table():
         ("model.omega", float("nan"), "must be a finite number"),
         ("model.omegaa", 25, "did you mean 'model.omega'"),
         ("sensor.pattern", "cone", "must be one of rays, piston"),
-        ("seed", 10**400, "at most 19 digits"),
+        ("seed", 10**400, "at most 19 digits, got one of 401 digits"),
+        # beyond Python's own limit of 4300 digits for str() of an integer
+        ("seed", 10**5000, "seed=an integer of over 3900 digits: must be an"),
         ("robot.stop", [1], "must be a point of numbers"),
     ]:
         with pytest.raises(KitError, match=re.escape(phrase)):

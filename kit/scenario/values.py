@@ -26,7 +26,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from kit.errors import KitError
-from kit.params import show
+from kit.params import LONG_BITS, show
 from kit.scenario.fields import FIELD, MAX_MAGNITUDE, MAX_TEXT, Field, bounds
 
 __all__ = [
@@ -130,7 +130,10 @@ def _number(f: Field, value: object, quoted: bool) -> tuple[Plain, str | None]:
     if f.kind == "int" and not isinstance(value, int):
         return None, f"must be an integer, got {show(value)}"
     if isinstance(value, int) and abs(value) > 2**63:
-        return None, f"must be {want} of at most 19 digits, got {len(str(abs(value)))}"
+        if value.bit_length() >= LONG_BITS:  # (str() of it would raise)
+            return None, f"must be {want} of at most 19 digits, got {show(value)}"
+        n = len(str(abs(value)))
+        return None, f"must be {want} of at most 19 digits, got one of {n} digits"
     if not math.isfinite(value):
         return None, f"must be a finite number, got {value!r}"
     lo_x, hi_x = "lo" in f.open, "hi" in f.open
