@@ -155,3 +155,37 @@ def test_check_reading_keeps_a_good_reading(session):
     _, result = session
     r = result.readings[0]
     assert check_reading(r.to_dict()) == r
+
+
+#: Values a forged or damaged log may hold where a field is expected.
+JSON_VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**400), max_value=10**400),
+    st.floats(),
+    st.sampled_from(["1e308", "nan", "-1", "0", "", "\x1b[2J", "$x^$"]),
+    st.text(max_size=30),
+    st.lists(st.integers(), max_size=3),
+    st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.data())
+def test_kit_replay_of_a_real_session_with_fields_forged_never_gives_a_traceback(
+    session, tmp_path_factory, data
+):
+    """A real log, one to four of its fields (the header's and the readings',
+    nested ones too) replaced by anything JSON can hold: kit replay rebuilds
+    the map or refuses with a message, never a traceback."""
+    lines, _ = session
+    records = [json.loads(line) for line in lines[:30]]
+    for _ in range(data.draw(st.integers(1, 4))):
+        rec = records[data.draw(st.integers(0, len(records) - 1))]
+        nested = [k for k, v in rec.items() if isinstance(v, dict) and v]
+        if nested and data.draw(st.booleans()):
+            rec = rec[data.draw(st.sampled_from(nested))]
+        rec[data.draw(st.sampled_from(sorted(rec)))] = data.draw(JSON_VALUES)
+    tmp = tmp_path_factory.mktemp("forged")
+    path = _write(tmp, [json.dumps(r) for r in records])
+    assert main(["replay", str(path), "--out", str(tmp / "o")]) in (0, 2)

@@ -5,10 +5,14 @@ runs."""
 from __future__ import annotations
 
 import os
+import tempfile
 import textwrap
 from pathlib import Path
 
 import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from kit import scenario as ks
 from kit.cli import main
@@ -514,3 +518,47 @@ def test_checking_a_sweep_runs_no_code_of_a_world_module(tmp_path, monkeypatch):
     write(tmp_path, "scenario: room.yaml\naxes: {model.omega: [20, 30]}\n")
     assert main(["sweep", str(tmp_path / "sweep.yaml"), "--check"]) == 0
     assert not (tmp_path / "IMPORTED").exists()
+
+
+#: Values a hostile sweep file may hold where a field is expected.
+YAML_VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(),
+    st.text(max_size=30),
+    st.lists(st.one_of(st.integers(-5, 200), st.floats(), st.text(max_size=5))),
+    st.dictionaries(st.text(max_size=12), st.integers(-5, 50), max_size=3),
+    st.sampled_from(["1..8", "8..1", "1..99999999", "model.omega", "logodds"]),
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.data())
+def test_a_sweep_file_with_fields_forged_is_run_or_refused_never_a_traceback(data):
+    """The shipped tiny sweep, one to three of its fields (nested ones too)
+    replaced by anything YAML can hold: a sweep, or one KitError."""
+    sweep = {
+        "scenario": str(TINY),
+        "seeds": [1, 2],
+        "axes": {"model.omega": [20, 30], "model.update": ["bayes", "logodds"]},
+        "zip": [{"sensor.fov": [20, 25], "sensor.rays": [21, 25]}],
+    }
+    for _ in range(data.draw(st.integers(1, 3))):
+        node = sweep
+        while isinstance(node, dict) and node and data.draw(st.booleans()):
+            key = data.draw(st.sampled_from(sorted(node, key=str)))
+            if not isinstance(node[key], dict):
+                break
+            node = node[key]
+        if isinstance(node, dict):
+            keys = st.sampled_from(sorted(node, key=str))
+            key = data.draw(st.one_of(keys, st.text(max_size=12), st.integers()))
+            node[key] = data.draw(YAML_VALUES)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "sweep.yaml"
+        path.write_text(yaml.safe_dump(sweep), encoding="utf-8")
+        try:
+            spec.load(path)
+        except KitError as err:
+            assert str(err)  # a message
