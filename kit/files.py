@@ -44,6 +44,10 @@ def open_regular(path: PathLike, what: str = "file") -> BinaryIO:
         raise KitError(f"{path}: no such file") from None
     except OSError as err:
         raise KitError(f"{path}: cannot be read ({err.strerror or err})") from None
+    except ValueError:  # a NUL byte in the name
+        raise KitError(
+            f"{str(path)!r}: is not a file name (it holds a NUL byte)"
+        ) from None
     mode = os.fstat(fd).st_mode
     if not stat.S_ISREG(mode):
         os.close(fd)

@@ -281,6 +281,10 @@ def test_only_regular_files_are_read_at_once(tmp_path):
         ]
         with pytest.raises(KitError, match="regular file|cannot be read"):
             ks.load(path)
+    # a name no file can have (from a sweep file, say): one message too
+    assert ks.validate("a\0b.yaml") == [
+        "'a\\x00b.yaml': is not a file name (it holds a NUL byte)"
+    ]
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")

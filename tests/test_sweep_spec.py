@@ -243,6 +243,11 @@ def test_a_combination_that_fails_together_is_named(tmp_path):
             "give scenario: or scenarios:, not both",
         ),
         ("scenario: nowhere.yaml\n", "'nowhere.yaml' is not a valid scenario:"),
+        ('scenario: "\\0"\n', "'\\x00' is not a usable file name (embedded null byte)"),
+        (
+            f"scenario: {'x' * 5000}\n",
+            "xxx' is not a usable file name (File name too long)",
+        ),
         (f"scenario: {TINY}\nseeds: '8..1'\n", "seeds: '8..1' is empty"),
         (
             f"scenario: {TINY}\nseeds: [1, -2]\n",
@@ -552,8 +557,9 @@ def test_a_sweep_file_with_fields_forged_is_run_or_refused_never_a_traceback(dat
                 break
             node = node[key]
         if isinstance(node, dict):
-            keys = st.sampled_from(sorted(node, key=str))
-            key = data.draw(st.one_of(keys, st.text(max_size=12), st.integers()))
+            new = st.one_of(st.text(max_size=12), st.integers())
+            keys = st.sampled_from(sorted(node, key=str)) if node else new
+            key = data.draw(st.one_of(keys, new))
             node[key] = data.draw(YAML_VALUES)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "sweep.yaml"

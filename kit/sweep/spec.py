@@ -55,7 +55,7 @@ from tqdm import tqdm
 
 from kit import scenario as ks
 from kit.errors import KitError
-from kit.scenario.values import describe
+from kit.scenario.values import describe, show
 from kit.sweep.paths import (
     apply,
     lookup,
@@ -376,27 +376,35 @@ def _scenarios(problems, data, path: Path):
         if not isinstance(name, str) or not name.strip():
             problems.add(where, f"must be a scenario file's path, got {_kind(name)}")
             continue
-        file = (
-            (path.parent / name).resolve()
-            if not Path(name).is_absolute()
-            else Path(name)
-        )
+        try:
+            file = (
+                (path.parent / name).resolve()
+                if not Path(name).is_absolute()
+                else Path(name)
+            )
+            special = file.exists() and not file.is_dir() and not file.is_file()
+        except (OSError, ValueError) as err:  # a NUL byte, a name too long
+            why = getattr(err, "strerror", None) or err
+            problems.add(where, f"{show(name)} is not a usable file name ({why})")
+            continue
         label = file.stem
         if label in labels:
             problems.add(
                 where,
-                f"{name!r}: a scenario named {label!r} is already in the sweep "
-                f"({labels[label]})",
+                f"{show(name)}: a scenario named {show(label)} is already in the "
+                f"sweep ({show(labels[label])})",
             )
             continue
         labels[label] = name
-        if file.exists() and not file.is_dir() and not file.is_file():
-            problems.add(where, f"{name!r} is not a regular file (a FIFO, a device?)")
+        if special:
+            problems.add(
+                where, f"{show(name)} is not a regular file (a FIFO, a device?)"
+            )
             continue
         problems_of = ks.validate(file)
         if problems_of:
             lines = "\n    ".join(problems_of)
-            problems.add(where, f"{name!r} is not a valid scenario:\n    {lines}")
+            problems.add(where, f"{show(name)} is not a valid scenario:\n    {lines}")
             continue
         raw = yaml.load(file.read_text(encoding="utf-8-sig"), Loader=ks.Loader)
         out.append((label, raw, where))
