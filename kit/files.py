@@ -126,3 +126,17 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+#: First characters that make a spreadsheet read a cell as a formula.
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def spreadsheet_text(text: str) -> str:
+    """``text`` as a CSV cell that a spreadsheet shows as text: with a leading
+    ``'`` when it starts as a formula would (a guard against CSV injection).
+
+    >>> spreadsheet_text("=1+1"), spreadsheet_text("ann")
+    ("'=1+1", 'ann')
+    """
+    return "'" + text if text.startswith(FORMULA_START) else text

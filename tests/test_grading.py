@@ -276,6 +276,38 @@ def test_report_files(tmp_path):
     ]
 
 
+def test_a_student_folder_named_like_a_formula_or_an_escape_stays_text(tmp_path):
+    """Folder names are the students': a spreadsheet opening the grades must
+    not run one as a formula (=, +, -, @ first), and the terminal table must
+    not take one's control characters (an escape sequence, a new line)."""
+    rec = {"lesson": "00_x", "name": "test_a", "max": 2, "passed": True}
+    names = ['=HYPERLINK("x","y")', "+1-1", "-2", "@SUM(A1)", "\tt", "ok"]
+    names += ["evil\x1b[2Jname", "new\nline"]
+    grades = grading.Grades(
+        lessons=["00_x"],
+        maxima={"00_x": 2},
+        results={n: [dict(rec, points=2, message="", output="")] for n in names},
+    )
+    grades.write(tmp_path)
+    for name in ("grades.csv", "gradebook.csv"):
+        with open(tmp_path / name, newline="") as f:
+            students = [row[0] for row in csv.reader(f)][1:]
+        assert students == [
+            '\'=HYPERLINK("x","y")',
+            "'+1-1",
+            "'-2",
+            "'@SUM(A1)",
+            "'\tt",
+            "ok",
+            "evil\x1b[2Jname",  # (a spreadsheet shows no escape: kept as it is)
+            "new\nline",
+        ]
+    table = grades.table()
+    assert "\x1b" not in table and len(table.splitlines()) == 1 + len(names)
+    assert "evil\\x1b[2Jname" in table and "new\\nline" in table
+    assert (tmp_path / "_feedback" / "new\nline.md").exists()  # the folder's name
+
+
 def test_report_refuses_a_linked_feedback_folder(tmp_path):
     (tmp_path / "elsewhere").mkdir()
     (tmp_path / "out").mkdir()

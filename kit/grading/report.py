@@ -20,7 +20,9 @@ from pathlib import Path
 from typing import Literal, NotRequired, TypedDict
 
 from kit.errors import KitError
+from kit.files import spreadsheet_text
 from kit.grading.exercises import lesson_number
+from kit.scenario.values import text as escaped
 
 #: The output folders of the feedback files (left out as students on a regrade).
 FEEDBACK_DIR, GRADESCOPE_DIR = "_feedback", "_gradescope"
@@ -167,7 +169,9 @@ class Grades:
     def table(self) -> str:
         """The summary table: one row per student, one column per lesson."""
         heads = [lesson_number(n) or n for n in self.lessons]
-        width = max([len("student")] + [len(s) for s in self.results])
+        # (a folder's name may hold control characters: shown escaped)
+        shown = {s: escaped(s) for s in self.results}
+        width = max([len("student")] + [len(v) for v in shown.values()])
         cols = [
             max(len(h), len(f"{self.maxima[n]}/{self.maxima[n]}"))
             for h, n in zip(heads, self.lessons, strict=True)
@@ -189,7 +193,7 @@ class Grades:
             flag = "  (warnings)" if self.warnings.get(s) else ""
             rows.append(
                 "  ".join(
-                    [f"{s:<{width}}"]
+                    [f"{shown[s]:<{width}}"]
                     + cells
                     + [f"{f'{self.total(s)}/{total_max}':>{tw}}"]
                 )
@@ -234,7 +238,7 @@ class Grades:
         w.writerow(["student", "lesson", "points", "max"])
         for s in self.results:
             for n in self.lessons:
-                w.writerow([s, n, self.points(s, n), self.maxima[n]])
+                w.writerow([spreadsheet_text(s), n, self.points(s, n), self.maxima[n]])
         return buf.getvalue()
 
     def gradebook_csv(self) -> str:
@@ -248,7 +252,8 @@ class Grades:
             + [f"total [{total_max}]"]
         )
         for s in self.results:
-            w.writerow([s, *(self.points(s, n) for n in self.lessons), self.total(s)])
+            points = (self.points(s, n) for n in self.lessons)
+            w.writerow([spreadsheet_text(s), *points, self.total(s)])
         return buf.getvalue()
 
     def feedback(self, student: str) -> str:
