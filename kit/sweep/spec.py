@@ -435,8 +435,8 @@ def _axes(problems: Problems, data: dict[str, Any]) -> list[Axis]:
                 f"{where}[{i}]" if isinstance(spec, list) else where
                 for i in range(len(values))
             ]
-            steps = distinct(problems, [p], [(v,) for v in values], [(w,) for w in ws])
-            out.append(([p], *steps))
+            kept = distinct(problems, [p], [(v,) for v in values], [(w,) for w in ws])
+            out.append(([p], *kept))
     groups = data.get("zip")
     if groups is not None and not isinstance(groups, list):
         problems.add(
@@ -473,8 +473,8 @@ def _axes(problems: Problems, data: dict[str, Any]) -> list[Axis]:
         wheres = [
             tuple(f"{where}.{p}[{i}]" for p in paths) for i in range(len(columns[0]))
         ]
-        steps = list(zip(*columns, strict=True))
-        out.append((paths, *distinct(problems, paths, steps, wheres)))
+        tuples = list(zip(*columns, strict=True))
+        out.append((paths, *distinct(problems, paths, tuples, wheres)))
     seen = set()
     for paths, _, wheres in out:
         for p, w in zip(paths, wheres[0], strict=True):

@@ -13,11 +13,15 @@ from __future__ import annotations
 
 import math
 import re
+from typing import TYPE_CHECKING, Any
 
 from kit.errors import KitError
 from kit.scenario.fields import FIELD
 from kit.scenario.values import Plain, check, describe
 from kit.sweep.paths import value_key
+
+if TYPE_CHECKING:
+    from kit.sweep.reader import Problems
 
 __all__ = ["seeds_of", "values_of", "alone", "distinct", "MAX_VALUES"]
 
@@ -151,14 +155,20 @@ def alone(path: str, value: object, label: str) -> str | None:
     return None if problem is None else f"{value!r}: {label}: {path}: {problem}"
 
 
-def distinct(problems, paths, steps, wheres):
+def distinct(
+    problems: Problems,
+    paths: list[str],
+    steps: list[tuple[Any, ...]],
+    wheres: list[tuple[str, ...]],
+) -> tuple[list[tuple[Any, ...]], list[tuple[str, ...]]]:
     """The steps of an axis (or zip group) without repeats, and their fields.
 
     A step listed again (``20`` and ``20.0`` are the same) is one problem of
     the axis, named at its first repeat; the repeats are dropped, so that
     nothing is checked or reported twice."""
     first: dict[str, str] = {}
-    keep, repeats = [], []
+    keep: list[tuple[tuple[Any, ...], tuple[str, ...]]] = []
+    repeats: list[tuple[tuple[Any, ...], str, str]] = []
     for step, ws in zip(steps, wheres, strict=True):
         key = value_key(list(step))
         if key in first:
