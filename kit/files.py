@@ -134,9 +134,20 @@ FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 
 def spreadsheet_text(text: str) -> str:
     """``text`` as a CSV cell that a spreadsheet shows as text: with a leading
-    ``'`` when it starts as a formula would (a guard against CSV injection).
+    ``'`` (which a spreadsheet hides) when it starts as a formula would, or
+    with ``'`` itself, so that :func:`from_spreadsheet_text` gives it back
+    (a guard against CSV injection).
 
-    >>> spreadsheet_text("=1+1"), spreadsheet_text("ann")
-    ("'=1+1", 'ann')
+    >>> spreadsheet_text("=1+1"), spreadsheet_text("ann"), spreadsheet_text("'a")
+    ("'=1+1", 'ann', "''a")
     """
-    return "'" + text if text.startswith(FORMULA_START) else text
+    return "'" + text if text.startswith((*FORMULA_START, "'")) else text
+
+
+def from_spreadsheet_text(cell: str) -> str:
+    """The text :func:`spreadsheet_text` made ``cell`` from.
+
+    >>> from_spreadsheet_text("'=1+1"), from_spreadsheet_text("''a")
+    ('=1+1', "'a")
+    """
+    return cell[1:] if cell.startswith("'") else cell

@@ -281,7 +281,7 @@ def test_a_student_folder_named_like_a_formula_or_an_escape_stays_text(tmp_path)
     not run one as a formula (=, +, -, @ first), and the terminal table must
     not take one's control characters (an escape sequence, a new line)."""
     rec = {"lesson": "00_x", "name": "test_a", "max": 2, "passed": True}
-    names = ['=HYPERLINK("x","y")', "+1-1", "-2", "@SUM(A1)", "\tt", "ok"]
+    names = ['=HYPERLINK("x","y")', "+1-1", "-2", "@SUM(A1)", "\tt", "'q", "ok"]
     names += ["evil\x1b[2Jname", "new\nline"]
     grades = grading.Grades(
         lessons=["00_x"],
@@ -298,6 +298,7 @@ def test_a_student_folder_named_like_a_formula_or_an_escape_stays_text(tmp_path)
             "'-2",
             "'@SUM(A1)",
             "'\tt",
+            "''q",  # (a spreadsheet shows 'q: the first ' is hidden)
             "ok",
             "evil\x1b[2Jname",  # (a spreadsheet shows no escape: kept as it is)
             "new\nline",

@@ -153,6 +153,21 @@ def test_cells_are_one_line_and_round_trip():
     }
 
 
+def test_text_cells_are_never_formulas_and_come_back_as_they_were(tmp_path):
+    """A spreadsheet opening results.csv reads no cell as a formula (a name
+    or a swept value such as "=1+1"), and the kit reads every one back."""
+    texts = ["=1+1", "+3", "-x", "@SUM(A1)", "'quoted", "plain"]
+    path = tmp_path / "results.csv"
+    with Table(path) as t:
+        for i, text in enumerate(texts):
+            t.append({"scenario": text, "seed": i, "scenario_hash": "ab", "n": -1})
+    with open(path, newline="") as f:
+        cells = [row[0] for row in csv.reader(f)][1:]
+    assert cells == ["'=1+1", "'+3", "'-x", "'@SUM(A1)", "''quoted", "plain"]
+    assert [r["scenario"] for r in read(path)] == texts
+    assert {r["n"] for r in read(path)} == {-1}  # numbers stay numbers
+
+
 def test_parquet_when_pyarrow_is_there(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is not installed")
     with Table(tmp_path / "r.csv") as t:

@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any, BinaryIO, TextIO
 
 from kit.errors import KitError
+from kit.files import from_spreadsheet_text, spreadsheet_text
 
 __all__ = ["Table", "Row", "read", "flatten", "encode", "decode", "write_parquet"]
 
@@ -80,8 +81,8 @@ def encode(value: object) -> str:
 
     Examples
     --------
-    >>> [encode(v) for v in (None, True, 3, 0.1, [1, 2], "a\\nb")]
-    ['', 'true', '3', '0.1', '[1, 2]', 'a b']
+    >>> [encode(v) for v in (None, True, 3, 0.1, [1, 2], "a\\nb", "=1+1")]
+    ['', 'true', '3', '0.1', '[1, 2]', 'a b', "'=1+1"]
     """
     if value is None:
         return ""
@@ -93,7 +94,8 @@ def encode(value: object) -> str:
         return json.dumps(value, allow_nan=True)
     if hasattr(value, "item"):  # a NumPy scalar
         return encode(value.item())
-    return " ".join(str(value).split())  # one line
+    # one line, never read as a formula by a spreadsheet
+    return spreadsheet_text(" ".join(str(value).split()))
 
 
 def decode(text: str) -> Any:
@@ -101,8 +103,8 @@ def decode(text: str) -> Any:
 
     Examples
     --------
-    >>> [decode(t) for t in ("", "true", "3", "0.1", "nan", "[1, 2]", "paper")]
-    [None, True, 3, 0.1, nan, [1, 2], 'paper']
+    >>> [decode(t) for t in ("", "true", "3", "0.1", "nan", "[1, 2]", "'-1")]
+    [None, True, 3, 0.1, nan, [1, 2], '-1']
     """
     if text == "":
         return None
@@ -121,7 +123,7 @@ def decode(text: str) -> Any:
             return json.loads(text)
         except ValueError:
             pass
-    return text
+    return from_spreadsheet_text(text)
 
 
 def _lines(path: Path) -> tuple[list[str], int]:
