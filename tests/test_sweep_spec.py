@@ -455,7 +455,7 @@ def test_a_bad_value_alone_reads_the_same_by_its_row_as_by_the_whole_check():
     from hypothesis import given
     from hypothesis import strategies as st
 
-    from kit.sweep.spec import _try
+    from kit.sweep.spec import _whole
     from kit.sweep.values import BY_ROW, PLAIN, alone
 
     rows = [f for f in ks.FIELDS if f.section in BY_ROW and f.kind in PLAIN]
@@ -477,11 +477,10 @@ def test_a_bad_value_alone_reads_the_same_by_its_row_as_by_the_whole_check():
 
     @given(st.sampled_from(rows), values)
     def agree(f, v):
-        full: list[str] = []
-        _try(full, "x", raw, {f.path: v}, "room", one={f.path: v})
+        _, full = _whole(raw, {f.path: v}, "room", one={f.path: v})
         cheap = alone(f.path, v, "room")
         if cheap is not None:
-            assert full == [cheap]
+            assert full == cheap
 
     agree()
 

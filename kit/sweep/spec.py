@@ -262,10 +262,8 @@ def load(path: str | os.PathLike[str], progress: bool = False) -> Sweep:
             if pv not in tried:
                 tried[pv] = alone(p, v, label)
                 if tried[pv] is None:
-                    found: list[str] = []
                     over = {**fixed, **ov}
-                    mapping = _try(found, where_v, raw, over, label, one=ov)
-                    tried[pv] = found[0] if found else None
+                    mapping, tried[pv] = _whole(raw, over, label, one=ov)
                     if mapping is not None:  # a setting of its own when alone
                         valid[scenario_hash(mapping)] = mapping
             if (text := tried[pv]) is not None:
@@ -330,13 +328,20 @@ def load(path: str | os.PathLike[str], progress: bool = False) -> Sweep:
 
 
 def _try(problems, where, raw, overrides, label, together=None, one=None):
-    """:func:`resolve`, its problems added under ``where``; the mapping or None.
+    """:func:`_whole`, its problem added under ``where``; the mapping or None."""
+    mapping, problem = _whole(raw, overrides, label, together, one)
+    if problem is not None:
+        problems.add(where, problem)
+    return mapping
 
-    ``one``: the single override tried (named in the message); ``together``:
-    the overrides of a combination."""
+
+def _whole(raw, overrides, label, together=None, one=None):
+    """``(mapping, None)`` when :func:`resolve` accepts the overrides, else
+    ``(None, message)``.  ``one``: the single override tried (named in the
+    message); ``together``: the overrides of a combination."""
     try:
         mapping, _ = resolve(raw, overrides, label)
-        return mapping
+        return mapping, None
     except KitError as err:
         text = str(err)
         one = one or (overrides if len(overrides) == 1 else None)
@@ -345,12 +350,7 @@ def _try(problems, where, raw, overrides, label, together=None, one=None):
         elif together and len(together) > 1:
             desc = ", ".join(f"{p}={v!r}" for p, v in together.items())
             text = f"{desc} together: {text}"
-        text = text.replace("\n", "\n    ")
-        if isinstance(problems, list):  # collected for the caller to place
-            problems.append(text)
-        else:
-            problems.add(where, text)
-        return None
+        return None, text.replace("\n", "\n    ")
 
 
 def _scenarios(problems, data, path: Path):
